@@ -1,0 +1,130 @@
+#include "core/config.h"
+
+#include <yaml-cpp/yaml.h>
+
+#include <cmath>
+
+#include "core/files.h"
+#include "core/hash.h"
+
+namespace tbv {
+namespace {
+
+// YAML scalars carry no type; read them the way a YAML 1.2 core-schema reader would:
+// quoted -> string; true/false -> bool; integers; floats; null/~ -> null; else string.
+nlohmann::json scalar_to_json(const YAML::Node& node) {
+  const std::string& text = node.Scalar();
+  if (node.Tag() == "!") return text;  // quoted
+  if (text == "true" || text == "True") return true;
+  if (text == "false" || text == "False") return false;
+  if (text == "null" || text == "~" || text.empty()) return nullptr;
+  try {
+    std::size_t used = 0;
+    const long long as_int = std::stoll(text, &used, 10);
+    if (used == text.size()) return as_int;
+  } catch (const std::exception&) {
+  }
+  try {
+    std::size_t used = 0;
+    const double as_double = std::stod(text, &used);
+    if (used == text.size() && std::isfinite(as_double)) return as_double;
+  } catch (const std::exception&) {
+  }
+  return text;
+}
+
+nlohmann::json yaml_to_json(const YAML::Node& node, const std::string& origin) {
+  switch (node.Type()) {
+    case YAML::NodeType::Null:
+    case YAML::NodeType::Undefined:
+      return nullptr;
+    case YAML::NodeType::Scalar:
+      return scalar_to_json(node);
+    case YAML::NodeType::Sequence: {
+      nlohmann::json array = nlohmann::json::array();
+      for (const auto& item : node) array.push_back(yaml_to_json(item, origin));
+      return array;
+    }
+    case YAML::NodeType::Map: {
+      nlohmann::json object = nlohmann::json::object();
+      for (const auto& kv : node) {
+        const std::string key = kv.first.as<std::string>();
+        if (object.contains(key)) fail(origin, "key '{}' appears twice", key);
+        object[key] = yaml_to_json(kv.second, origin);
+      }
+      return object;
+    }
+  }
+  return nullptr;
+}
+
+std::vector<std::string> split_key(std::string_view dotted) {
+  std::vector<std::string> parts;
+  std::size_t start = 0;
+  while (start <= dotted.size()) {
+    const std::size_t dot = dotted.find('.', start);
+    const std::size_t end = dot == std::string_view::npos ? dotted.size() : dot;
+    parts.emplace_back(dotted.substr(start, end - start));
+    if (dot == std::string_view::npos) break;
+    start = dot + 1;
+  }
+  return parts;
+}
+
+}  // namespace
+
+Config Config::load_file(const std::filesystem::path& path) {
+  return from_yaml(read_file(path), path.string());
+}
+
+Config Config::from_yaml(std::string_view yaml_text, std::string origin) {
+  Config config;
+  config.origin_ = std::move(origin);
+  try {
+    const YAML::Node root = YAML::Load(std::string(yaml_text));
+    config.root_ = yaml_to_json(root, config.origin_);
+  } catch (const YAML::Exception& e) {
+    fail(config.origin_, "malformed YAML: {}", e.what());
+  }
+  if (config.root_.is_null()) config.root_ = nlohmann::json::object();
+  if (!config.root_.is_object()) fail(config.origin_, "the top level must be a mapping of sections");
+  return config;
+}
+
+bool Config::has(std::string_view dotted_key) const {
+  const nlohmann::json* node = &root_;
+  for (const auto& part : split_key(dotted_key)) {
+    if (!node->is_object() || !node->contains(part)) return false;
+    node = &(*node)[part];
+  }
+  return true;
+}
+
+const nlohmann::json& Config::at(std::string_view dotted_key) const {
+  const nlohmann::json* node = &root_;
+  for (const auto& part : split_key(dotted_key)) {
+    if (!node->is_object() || !node->contains(part)) fail(origin_, "key '{}' is missing", dotted_key);
+    node = &(*node)[part];
+  }
+  return *node;
+}
+
+void Config::set(std::string_view dotted_key, nlohmann::json value) {
+  nlohmann::json* node = &root_;
+  for (const auto& part : split_key(dotted_key)) {
+    if (!node->is_object()) *node = nlohmann::json::object();
+    node = &(*node)[part];
+  }
+  *node = std::move(value);
+}
+
+std::string Config::hash_of(const std::vector<std::string>& sections) const {
+  nlohmann::json subset = nlohmann::json::object();
+  for (const auto& section : sections) subset[section] = root_.contains(section) ? root_[section] : nullptr;
+  // nlohmann::json objects are std::map-ordered, so dump() is canonical.
+  return sha256_hex(subset.dump());
+}
+
+std::string Config::hash() const { return sha256_hex(root_.dump()); }
+
+}  // namespace tbv

@@ -1,0 +1,242 @@
+#include "core/stage_runner.h"
+
+#include <oneapi/tbb/global_control.h>
+#include <spdlog/spdlog.h>
+#include <unistd.h>
+
+#include <algorithm>
+#include <chrono>
+#include <memory>
+
+#include "core/error.h"
+#include "core/files.h"
+#include "core/log_id.h"
+#include "core/logging.h"
+#include "core/version.h"
+
+#ifndef TBV_SOURCE_CONFIG_DIR
+#define TBV_SOURCE_CONFIG_DIR ""
+#endif
+
+namespace tbv {
+namespace {
+
+std::string one_line(std::string text) {
+  std::replace(text.begin(), text.end(), '\n', ' ');
+  return text;
+}
+
+fs::path executable_dir() {
+  std::error_code ec;
+  const fs::path self = fs::read_symlink("/proc/self/exe", ec);
+  return ec ? fs::path() : self.parent_path();
+}
+
+/// Every regular file below `dir`, hashed, sorted by relative path (the record itself excluded).
+std::vector<FileDigest> digest_outputs(const fs::path& dir) {
+  std::vector<fs::path> files;
+  for (const auto& entry : fs::recursive_directory_iterator(dir))
+    if (entry.is_regular_file() && entry.path().filename() != "record.json") files.push_back(entry.path());
+  std::sort(files.begin(), files.end());
+  std::vector<FileDigest> digests;
+  digests.reserve(files.size());
+  for (const auto& file : files) digests.push_back(digest_file(file, dir));
+  return digests;
+}
+
+/// Replaces `final_dir` by `staging_dir` (two renames). A crash in between leaves the stage
+/// folder absent, which readers treat as "not run": never half-written.
+void swap_into_place(const fs::path& staging_dir, const fs::path& final_dir) {
+  const fs::path old_dir = final_dir.parent_path() / ("." + final_dir.filename().string() + ".old-" +
+                                                      std::to_string(::getpid()));
+  std::error_code ec;
+  if (fs::exists(final_dir, ec)) {
+    fs::rename(final_dir, old_dir, ec);
+    if (ec) fail(final_dir.string(), "cannot move the previous output aside: {}", ec.message());
+  }
+  fs::rename(staging_dir, final_dir, ec);
+  if (ec) fail(final_dir.string(), "cannot move the new output into place: {}", ec.message());
+  fsync_directory(final_dir.parent_path());
+  fs::remove_all(old_dir, ec);
+}
+
+struct LogResult {
+  std::string log_id;
+  bool ok = false;
+  std::string message;
+  double seconds = 0;
+};
+
+class StageRun {
+ public:
+  StageRun(Stage& stage, const Config& config, fs::path out_root, int threads)
+      : stage_(stage), config_(config), out_root_(std::move(out_root)), threads_(threads) {}
+
+  LogResult run_log(const fs::path& log_dir_arg) {
+    const auto start = std::chrono::steady_clock::now();
+    LogResult result;
+    fs::path log_dir = log_dir_arg;
+    if (log_dir.filename().empty()) log_dir = log_dir.parent_path();  // trailing slash
+    result.log_id = log_dir.filename().string();
+    try {
+      require_valid_log_id(result.log_id);
+    } catch (const Error& e) {
+      result.message = one_line(e.what());
+      return result;  // no record: an invalid id must not name a folder
+    }
+    StageRecord record = base_record(result.log_id);
+    const fs::path final_dir = out_root_ / result.log_id / stage_.name();
+    const fs::path staging = out_root_ / result.log_id / ("." + stage_.name() + ".staging-" + std::to_string(::getpid()));
+    try {
+      std::error_code ec;
+      if (!fs::is_directory(log_dir, ec)) fail(log_dir.string(), "not a log directory");
+      fs::remove_all(staging, ec);
+      fs::create_directories(staging);
+      record.inputs = upstream_inputs(result.log_id);
+      const StageContext context{config_, result.log_id, log_dir, out_root_, staging, threads_};
+      StageOutcome outcome = stage_.run(context);
+      record.inputs.insert(record.inputs.end(), outcome.inputs.begin(), outcome.inputs.end());
+      record.outputs = digest_outputs(staging);
+      record.summary = std::move(outcome.summary);
+      write_record(staging, record);
+      swap_into_place(staging, final_dir);
+      result.ok = true;
+      result.message = outcome.summary_line;
+    } catch (const std::exception& e) {
+      result.message = one_line(e.what());
+      write_failed_record(record, staging, final_dir, result.message);
+    }
+    result.seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+    return result;
+  }
+
+ private:
+  StageRecord base_record(const std::string& log_id) const {
+    StageRecord record;
+    record.stage = stage_.name();
+    record.log_id = log_id;
+    record.tool_version = kToolVersion;
+    record.config_sections = stage_.config_sections();
+    record.config_hash = config_.hash_of(record.config_sections);
+    return record;
+  }
+
+  std::vector<FileDigest> upstream_inputs(const std::string& log_id) const {
+    std::vector<FileDigest> inputs;
+    for (const auto& upstream : stage_.upstream_stages()) {
+      const fs::path dir = out_root_ / log_id / upstream;
+      require_ok_record(dir);
+      FileDigest digest = digest_file(record_path(dir), out_root_ / log_id);
+      inputs.push_back(std::move(digest));
+    }
+    return inputs;
+  }
+
+  void write_failed_record(StageRecord record, const fs::path& staging, const fs::path& final_dir,
+                           const std::string& message) const {
+    try {
+      std::error_code ec;
+      fs::remove_all(staging, ec);
+      fs::create_directories(staging);
+      record.status = "failed";
+      record.error = message;
+      record.outputs.clear();
+      record.summary = nlohmann::json::object();
+      write_record(staging, record);
+      swap_into_place(staging, final_dir);
+    } catch (const std::exception& e) {
+      spdlog::error("cannot record the failure: {}", one_line(e.what()));
+    }
+  }
+
+  Stage& stage_;
+  const Config& config_;
+  fs::path out_root_;
+  int threads_;
+};
+
+}  // namespace
+
+fs::path default_config_path() {
+  const fs::path local = fs::path("configs") / "default.yaml";
+  std::error_code ec;
+  if (fs::exists(local, ec)) return local;
+  const fs::path beside_build = executable_dir() / ".." / ".." / "configs" / "default.yaml";
+  if (fs::exists(beside_build, ec)) return beside_build.lexically_normal();
+  return fs::path(TBV_SOURCE_CONFIG_DIR) / "default.yaml";
+}
+
+int run_stage_main(Stage& stage, int argc, char** argv) {
+  const std::string program = "tbv-" + stage.name();
+  CLI::App app(stage.description(), program);
+  std::string config_path;
+  std::string out_root;
+  std::vector<std::string> log_dirs;
+  std::vector<std::string> overrides;
+  int threads = 0;
+  bool quiet = false, verbose = false;
+  app.add_option("--config", config_path,
+                 "YAML configuration (default: configs/default.yaml; every key is documented there)");
+  app.add_option("--out", out_root, "Output root: results go to OUT/<log_id>/" + stage.name() + "/")->required();
+  app.add_option("--set", overrides,
+                 "Override a config value, e.g. --set ingest.frame_spacing_m=4 (value parsed as JSON, "
+                 "else taken as a string); may be repeated");
+  app.add_option("--threads", threads, "Worker threads (0 = all cores); outputs do not depend on it")
+      ->check(CLI::NonNegativeNumber);
+  app.add_flag("-q,--quiet", quiet, "Only warnings and errors");
+  app.add_flag("-v,--verbose", verbose, "Debug output");
+  app.set_version_flag("--version", std::string(kToolVersion));
+  stage.add_options(app);
+  app.add_option("logs", log_dirs, "Raw log folders (each named by its log id)")->required();
+  app.footer("Exit status: 0 when every log succeeded, 1 when any log failed, 2 on usage errors.\n"
+             "Every log gets OUT/<log_id>/" + stage.name() +
+             "/record.json (status ok or failed, inputs, outputs with sha256).");
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    const int code = app.exit(e);
+    return code == 0 ? 0 : 2;
+  }
+  init_logging(program, quiet ? Verbosity::Quiet : verbose ? Verbosity::Debug : Verbosity::Normal);
+
+  Config config;
+  try {
+    config = Config::load_file(config_path.empty() ? default_config_path() : fs::path(config_path));
+    for (const auto& assignment : overrides) {
+      const auto eq = assignment.find('=');
+      if (eq == std::string::npos) fail("--set", "expected key=value, got '{}'", assignment);
+      const std::string text = assignment.substr(eq + 1);
+      nlohmann::json value = nlohmann::json::parse(text, nullptr, false);
+      if (value.is_discarded()) value = text;
+      config.set(assignment.substr(0, eq), value);
+    }
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "%s: error: %s\n", program.c_str(), one_line(e.what()).c_str());
+    return 2;
+  }
+
+  std::unique_ptr<oneapi::tbb::global_control> thread_limit;
+  if (threads > 0)
+    thread_limit = std::make_unique<oneapi::tbb::global_control>(
+        oneapi::tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+
+  const auto start = std::chrono::steady_clock::now();
+  StageRun run(stage, config, out_root, threads);
+  int failed = 0;
+  for (const auto& log_dir : log_dirs) {
+    const LogResult result = run.run_log(log_dir);
+    if (result.ok) {
+      spdlog::info("{}: ok{}{} ({:.2f} s)", result.log_id, result.message.empty() ? "" : ", ", result.message,
+                   result.seconds);
+    } else {
+      ++failed;
+      std::fprintf(stderr, "%s: error: %s: %s\n", program.c_str(), result.log_id.c_str(), result.message.c_str());
+    }
+  }
+  const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+  spdlog::info("summary: {} log(s), {} ok, {} failed, {:.2f} s", log_dirs.size(),
+               log_dirs.size() - static_cast<std::size_t>(failed), failed, seconds);
+  return failed == 0 ? 0 : 1;
+}
+
+}  // namespace tbv

@@ -1,0 +1,63 @@
+# One GoogleTest executable per wing: tests/unit/<wing>/*_test.cpp -> tbv_<wing>_tests.
+# Tests find the shared sample data through TBV_SAMPLE_DATA (default: ../shared/data beside
+# the project root) and skip with a message when it is absent.
+get_filename_component(TBV_DEFAULT_SAMPLE_DATA ${PROJECT_SOURCE_DIR}/../shared/data ABSOLUTE)
+add_library(tbv_test_support STATIC support/test_support.cpp)
+target_include_directories(tbv_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
+target_link_libraries(tbv_test_support PUBLIC tbv_core GTest::gtest)
+target_compile_definitions(tbv_test_support PRIVATE
+  TBV_DEFAULT_SAMPLE_DATA="${TBV_DEFAULT_SAMPLE_DATA}"
+  TBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+  TBV_BINARY_DIR="${CMAKE_BINARY_DIR}")
+tbv_target_defaults(tbv_test_support)
+
+function(tbv_add_unit_tests wing)
+  cmake_parse_arguments(ARG "" "" "LIBS" ${ARGN})
+  file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/unit/${wing}/*_test.cpp)
+  if(NOT sources)
+    return()
+  endif()
+  add_executable(tbv_${wing}_tests ${sources})
+  target_link_libraries(tbv_${wing}_tests PRIVATE ${ARG_LIBS} tbv_test_support GTest::gtest_main GTest::gmock)
+  tbv_target_defaults(tbv_${wing}_tests)
+  gtest_discover_tests(tbv_${wing}_tests DISCOVERY_TIMEOUT 60 PROPERTIES LABELS unit)
+endfunction()
+
+tbv_add_unit_tests(core LIBS tbv_core)
+if(TARGET tbv_geometry)
+  tbv_add_unit_tests(geometry LIBS tbv_geometry)
+endif()
+if(TARGET tbv_formats)
+  tbv_add_unit_tests(formats LIBS tbv_formats)
+endif()
+if(TARGET tbv_map)
+  tbv_add_unit_tests(map LIBS tbv_map)
+endif()
+if(TARGET tbv_log)
+  tbv_add_unit_tests(log LIBS tbv_log)
+endif()
+if(TARGET tbv_render)
+  tbv_add_unit_tests(render LIBS tbv_render)
+endif()
+if(TARGET tbv_perturb)
+  tbv_add_unit_tests(perturb LIBS tbv_perturb)
+endif()
+if(TARGET tbv_labels)
+  tbv_add_unit_tests(labels LIBS tbv_labels)
+endif()
+if(TARGET tbv_sim)
+  tbv_add_unit_tests(sim LIBS tbv_sim)
+endif()
+if(TARGET tbv_ortho)
+  tbv_add_unit_tests(ortho LIBS tbv_ortho)
+endif()
+
+# Fuzz seed corpora are replayed as regression tests (every file, through the same entry point).
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/fuzz/CMakeLists.txt)
+  include(${CMAKE_CURRENT_SOURCE_DIR}/fuzz/replay.cmake OPTIONAL)
+endif()
+
+# End-to-end tests run the real executables (stages/) on shared and simulated data.
+if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/e2e/CMakeLists.txt)
+  add_subdirectory(e2e)
+endif()

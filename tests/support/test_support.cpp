@@ -1,0 +1,56 @@
+#include "test_support.h"
+
+#include <unistd.h>
+
+#include <array>
+#include <atomic>
+#include <cstdio>
+#include <cstdlib>
+#include <sys/wait.h>
+
+namespace tbv::testing {
+
+std::optional<fs::path> sample_data() {
+  fs::path root = TBV_DEFAULT_SAMPLE_DATA;
+  if (const char* env = std::getenv("TBV_SAMPLE_DATA"); env && *env) root = env;
+  std::error_code ec;
+  if (!fs::is_directory(root, ec)) return std::nullopt;
+  return root;
+}
+
+fs::path source_dir() { return TBV_SOURCE_DIR; }
+fs::path binary_dir() { return TBV_BINARY_DIR; }
+
+ScratchDir::ScratchDir() {
+  static std::atomic<int> counter{0};
+  const auto* info = ::testing::UnitTest::GetInstance()->current_test_info();
+  std::string name = info ? std::string(info->test_suite_name()) + "." + info->name() : "test";
+  for (char& c : name)
+    if (c == '/') c = '_';
+  path_ = binary_dir() / "test-scratch" /
+          (name + "-" + std::to_string(::getpid()) + "-" + std::to_string(counter++));
+  fs::remove_all(path_);
+  fs::create_directories(path_);
+}
+
+ScratchDir::~ScratchDir() {
+  if (std::getenv("TBV_KEEP_TEST_DIRS") == nullptr) {
+    std::error_code ec;
+    fs::remove_all(path_, ec);
+  }
+}
+
+CommandResult run_command(const std::string& command) {
+  CommandResult result;
+  const std::string full = command + " 2>&1";
+  FILE* pipe = ::popen(full.c_str(), "r");
+  if (!pipe) return result;
+  std::array<char, 4096> buffer{};
+  std::size_t n = 0;
+  while ((n = std::fread(buffer.data(), 1, buffer.size(), pipe)) > 0) result.output.append(buffer.data(), n);
+  const int status = ::pclose(pipe);
+  result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
+  return result;
+}
+
+}  // namespace tbv::testing

@@ -1,0 +1,51 @@
+#pragma once
+// Shared helpers for tests: where the real sample data lives, scratch folders, repo paths.
+#include <gtest/gtest.h>
+
+#include <filesystem>
+#include <optional>
+#include <string>
+
+namespace tbv::testing {
+
+namespace fs = std::filesystem;
+
+/// The shared sample data folder: $TBV_SAMPLE_DATA, else ../shared/data beside the project.
+/// Empty when it does not exist.
+std::optional<fs::path> sample_data();
+/// The real AV2 sample log used by many tests (av2_sensor/7fab2350-...).
+inline constexpr const char* kSampleLogId = "7fab2350-7eaf-3b7e-a39d-6937a4c1bede";
+
+/// The project source root and the CMake build root (for configs/ and bin/).
+fs::path source_dir();
+fs::path binary_dir();
+
+/// A fresh, empty folder under the build tree, unique to the running test; removed at exit of
+/// the test unless TBV_KEEP_TEST_DIRS is set.
+class ScratchDir {
+ public:
+  ScratchDir();
+  ~ScratchDir();
+  ScratchDir(const ScratchDir&) = delete;
+  ScratchDir& operator=(const ScratchDir&) = delete;
+  const fs::path& path() const { return path_; }
+  fs::path operator/(const std::string& name) const { return path_ / name; }
+
+ private:
+  fs::path path_;
+};
+
+/// Runs a shell command, returns its exit status and captures stdout+stderr.
+struct CommandResult {
+  int exit_code = -1;
+  std::string output;
+};
+CommandResult run_command(const std::string& command);
+
+}  // namespace tbv::testing
+
+/// Skips the current test (with a message) when the shared sample data is absent.
+#define TBV_REQUIRE_SAMPLE_DATA(var)                                                   \
+  const auto var##_opt = ::tbv::testing::sample_data();                                \
+  if (!var##_opt) GTEST_SKIP() << "shared sample data not found (set TBV_SAMPLE_DATA)"; \
+  const std::filesystem::path var = *var##_opt
