@@ -9,16 +9,23 @@ ingest:
   # Nearest image per camera for each LiDAR sweep: accepted when |dt| <= this (AV2: 25 ms).
   camera_sync_tolerance_ms: 25.0
   # Poses are looked up by exact timestamp; when none matches, interpolate (slerp + linear)
-  # between the neighbouring poses if they are at most this far apart, else the sweep is unusable.
+  # between the neighbouring poses if they are at most this far apart (flagged "interpolated"
+  # in log.json); beyond that the sweep (or image) has no pose and cannot be used.
   pose_interpolation_max_gap_ms: 50.0
-  # Warm-up casts before the first frame may render (TbV: 10 casts, each after > 0.5 m motion).
+  # Warm-up casts (tbv-method.md §4.8): non-frame sweeps are ray-cast while fewer than
+  # warmup_casts casts (frames included) have been done, each after strictly more than
+  # warmup_min_motion_m of 2-D motion since the last cast (TbV: 10 and 0.5 m).
   warmup_casts: 10
   warmup_min_motion_m: 0.5
-  # Cameras a sweep must have images for to be usable (TbV: the 7 ring cameras).
+  # Cameras a sweep must have images for to be usable (TbV: the 7 ring cameras). Each must be
+  # calibrated, and when the log has camera folders each must have its folder.
   required_cameras: [ring_rear_left, ring_side_left, ring_front_left, ring_front_center,
                      ring_front_right, ring_side_right, ring_rear_right]
-  # false: a log with no camera images is ingested with an empty frame list and a warning
-  # (map-only processing); true: such a log is an error.
+  # true: a log without sensors/cameras/<camera>/ folders is an error ("no camera folders").
+  # false: such a log is ingested with cameras_present: false in log.json and frames selected
+  # from poses alone (every sweep with a pose counts as usable), so the map stages can run on
+  # map-and-pose-only logs such as the real AV2 sample. A log that has images is treated the
+  # same either way.
   require_camera_images: true
 
 bev:
@@ -29,12 +36,25 @@ bev:
   half_extent_m: 20.0
 
 groundmesh:
-  # Mesh cells (m) and the l-infinity neighbourhood of every frame (and warm-up cast) it covers.
+  # Mesh cells (m): the lattice is aligned to integer multiples of cell_m in city metres.
   cell_m: 1.0
+  # Half side (m) of the city-axis-aligned square around every frame and warm-up cast (and the
+  # pose of each image cast with them) that the mesh covers (TbV: 25 m, but ego-aligned). Must
+  # be >= bev.half_extent_m so the BEV crop is always covered.
   frame_neighbourhood_m: 25.0
-  # Draco position quantisation bits; the stage checks the decoded error stays below max_error_m.
-  draco_position_bits: 20
+  # Draco position quantisation bits over the mesh's bounding box, 1..30; 0 = the fewest bits
+  # whose worst vertex quantisation error (sqrt(3) half steps) is <= max_error_m / 2 for this
+  # mesh's extent (15 bits up to a 94 m box, 16 up to 189 m, 19 up to 1.5 km). Either way the
+  # stage decodes the file and fails unless every vertex is within max_error_m (Euclidean).
+  draco_position_bits: 0
   max_error_m: 0.005
+  # edgebreaker (small; Draco renumbers vertices and faces, readers restore the canonical order
+  # with ortho::load_ground_mesh) or sequential (keeps order, ~8x larger: raw indices).
+  draco_method: edgebreaker
+  # Draco speed options, 0 (smallest file) .. 10 (fastest). One mesh per log, encoded in a few
+  # ms at any speed, so the default takes the smallest file (speed 5 is ~20% larger).
+  draco_encoding_speed: 0
+  draco_decoding_speed: 0
 
 ortho:
   # raycast: forward casting of camera pixels onto the mesh (the TbV method);
@@ -61,10 +81,21 @@ rasterize:
   draw_stop_lines: true
 
 perturb:
+  # The six synthetic negatives of every frame (tbv-method.md §7, docs/stages/perturb.md).
+  # Non-fringe radius (m, l-inf): a lane or marking is a candidate when one of its 50 arc-length
+  # samples lies strictly within this of the ego; crosswalks within it can be deleted, and an
+  # inserted crosswalk's waypoint (or a neighbour of it) must lie within it (TbV: 20 - 5 = 15 m).
+  # Must not exceed bev.half_extent_m (the local map's lane range).
   fringe_m: 15.0
+  # Successor walks: lanes per marking change, and per bike lane (TbV: 3 and 5).
   walk_length: 3
   bike_lane_walk_length: 5
+  # Every change type gives up after this many candidate draws and writes an "impossible"
+  # sidecar (the reference retries crosswalk insertion forever).
   max_attempts: 100
+  # Insert crosswalk: lane sampling weights (intersection lanes vs others, ratio 4.5), the
+  # waypoints per centreline (k is uniform in 1..points-2), the width clip(N(mean, sigma), min, max)
+  # in metres, and the largest IoU allowed against any crosswalk of the log.
   crosswalk_intersection_weight: 0.9
   crosswalk_other_weight: 0.2
   crosswalk_centerline_points: 50
@@ -73,10 +104,23 @@ perturb:
   crosswalk_width_min_m: 2.0
   crosswalk_width_max_m: 4.0
   crosswalk_max_iou: 0.05
-  # split_lane (the paper: two half-width lanes) or reference_overlay (the reference code).
+  # split_lane (the paper: the rightmost lane becomes a VEHICLE left half and a BIKE right half
+  # with a SOLID_WHITE line between them) or reference_overlay (the reference code: a right-half
+  # BIKE lane drawn over the untouched lane, both its boundaries SOLID_WHITE).
   bike_lane_style: split_lane
-  # The paper allows implicit markings as structure-change candidates; the reference does not.
+  # The paper allows implicit (NONE) markings as dash/solid candidates (painted as SOLID_WHITE or
+  # DASHED_WHITE); the reference does not (false).
   structure_change_allows_implicit: true
+
+labels:
+  # Labels of real map changes, written by tbv-rasterize as rasterize/labels.json.
+  # A TbV annotation file (tbv_val_split_annotations.json); a relative path is taken from the
+  # working directory. Empty = no labels. Logs the file does not list get no labels.json.
+  annotations: ""
+  # Which in-range rule gives each frame's is_match / category / class: paper (l-inf distance
+  # to the event geometry < 20 m) or reference (Euclidean distance, as the reference's
+  # evaluation computes). Both rules are always written per frame as well.
+  rule: paper
 
 shard:
   max_samples_per_shard: 1000

@@ -44,6 +44,9 @@ if(TARGET tbv_perturb)
 endif()
 if(TARGET tbv_labels)
   tbv_add_unit_tests(labels LIBS tbv_labels)
+  if(TARGET tbv-score)
+    add_dependencies(tbv_labels_tests tbv-score)  # the scorer's end-to-end tests run the binary
+  endif()
 endif()
 if(TARGET tbv_sim)
   tbv_add_unit_tests(sim LIBS tbv_sim)
@@ -61,3 +64,8 @@ endif()
 if(EXISTS ${CMAKE_CURRENT_SOURCE_DIR}/e2e/CMakeLists.txt)
   add_subdirectory(e2e)
 endif()
+
+# A real single-node Slurm (tests/slurm/start-local-slurm.sh) running scripts/slurm/* end to end;
+# skips (77) when Slurm cannot be installed (not root).
+add_test(NAME slurm_array_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_array_test.sh)
+set_tests_properties(slurm_array_test PROPERTIES LABELS slurm TIMEOUT 180 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)

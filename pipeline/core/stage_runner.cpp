@@ -90,7 +90,7 @@ class StageRun {
     try {
       std::error_code ec;
       if (!fs::is_directory(log_dir, ec)) fail(log_dir.string(), "not a log directory");
-      fs::remove_all(staging, ec);
+      remove_leftovers(out_root_ / result.log_id);
       fs::create_directories(staging);
       record.inputs = upstream_inputs(result.log_id);
       const StageContext context{config_, result.log_id, log_dir, out_root_, staging, threads_};
@@ -111,6 +111,20 @@ class StageRun {
   }
 
  private:
+  /// Staging and set-aside folders of this stage left by a killed run (any pid).
+  void remove_leftovers(const fs::path& log_out) const {
+    std::error_code ec;
+    if (!fs::is_directory(log_out, ec)) return;
+    const std::string staging_prefix = "." + stage_.name() + ".staging-";
+    const std::string old_prefix = "." + stage_.name() + ".old-";
+    std::vector<fs::path> leftovers;
+    for (const auto& entry : fs::directory_iterator(log_out)) {
+      const std::string name = entry.path().filename().string();
+      if (name.rfind(staging_prefix, 0) == 0 || name.rfind(old_prefix, 0) == 0) leftovers.push_back(entry.path());
+    }
+    for (const auto& path : leftovers) fs::remove_all(path, ec);
+  }
+
   StageRecord base_record(const std::string& log_id) const {
     StageRecord record;
     record.stage = stage_.name();
@@ -174,20 +188,24 @@ int run_stage_main(Stage& stage, int argc, char** argv) {
   std::vector<std::string> log_dirs;
   std::vector<std::string> overrides;
   int threads = 0;
-  bool quiet = false, verbose = false;
+  bool quiet = false, verbose = false, print_config_hash = false;
   app.add_option("--config", config_path,
                  "YAML configuration (default: configs/default.yaml; every key is documented there)");
-  app.add_option("--out", out_root, "Output root: results go to OUT/<log_id>/" + stage.name() + "/")->required();
+  app.add_option("--out", out_root, "Output root: results go to OUT/<log_id>/" + stage.name() + "/");
   app.add_option("--set", overrides,
                  "Override a config value, e.g. --set ingest.frame_spacing_m=4 (value parsed as JSON, "
-                 "else taken as a string); may be repeated");
+                 "else taken as a string); may be repeated")
+      ->allow_extra_args(false);  // one value per --set, so log folders after it stay positional
   app.add_option("--threads", threads, "Worker threads (0 = all cores); outputs do not depend on it")
       ->check(CLI::NonNegativeNumber);
   app.add_flag("-q,--quiet", quiet, "Only warnings and errors");
   app.add_flag("-v,--verbose", verbose, "Debug output");
+  app.add_flag("--print-config-hash", print_config_hash,
+               "Print the hash of the config sections this stage reads, and exit (used by make to "
+               "decide what is stale)");
   app.set_version_flag("--version", std::string(kToolVersion));
   stage.add_options(app);
-  app.add_option("logs", log_dirs, "Raw log folders (each named by its log id)")->required();
+  app.add_option("logs", log_dirs, "Raw log folders (each named by its log id)");
   app.footer("Exit status: 0 when every log succeeded, 1 when any log failed, 2 on usage errors.\n"
              "Every log gets OUT/<log_id>/" + stage.name() +
              "/record.json (status ok or failed, inputs, outputs with sha256).");
@@ -212,6 +230,15 @@ int run_stage_main(Stage& stage, int argc, char** argv) {
     }
   } catch (const std::exception& e) {
     std::fprintf(stderr, "%s: error: %s\n", program.c_str(), one_line(e.what()).c_str());
+    return 2;
+  }
+
+  if (print_config_hash) {
+    std::printf("%s\n", config.hash_of(stage.config_sections()).c_str());
+    return 0;
+  }
+  if (out_root.empty() || log_dirs.empty()) {
+    std::fprintf(stderr, "%s: error: --out and at least one LOG_DIR are required (see --help)\n", program.c_str());
     return 2;
   }
 

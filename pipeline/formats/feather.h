@@ -103,6 +103,7 @@ class Column {
  private:
   friend class Table;
   friend class TableReaderImpl;
+  friend class TableWriterImpl;
   std::string name_;
   Type type_ = Type::Int64;
   std::size_t rows_ = 0;

@@ -1,5 +1,6 @@
 #include "geometry/sim2.h"
 
+#include <Eigen/LU>
 #include <nlohmann/json.hpp>
 
 #include <cmath>

@@ -1,0 +1,110 @@
+# tbvgen — the two commands:
+#   make demo    install what is missing, build, simulate a procedural-town log, regenerate its corpus
+#   make test    install what is missing, build, run every test
+# Other targets: build, asan (tests under ASan+UBSan), fuzz, bench, format, tidy, clean,
+# and corpus (see "Corpus regeneration" below and docs/architecture.md).
+
+SHELL := /bin/bash
+BUILD ?= build
+JOBS ?= $(shell nproc)
+CTEST_JOBS ?= $(JOBS)
+BIN := $(BUILD)/bin
+
+.PHONY: all deps build test asan fuzz bench demo format tidy clean help
+.DEFAULT_GOAL := help
+
+help:
+	@sed -n '1,6p' Makefile | sed 's/^# \{0,1\}//'
+
+deps:
+	@scripts/install-deps.sh --slurm
+
+$(BUILD)/CMakeCache.txt:
+	cmake --preset release -DCMAKE_BUILD_TYPE=Release > /dev/null
+
+build: deps $(BUILD)/CMakeCache.txt
+	cmake --build $(BUILD) -j$(JOBS)
+
+test: build
+	ctest --test-dir $(BUILD) -j$(CTEST_JOBS) --output-on-failure --timeout 1200
+
+asan: deps
+	cmake --preset asan > /dev/null
+	cmake --build build-asan -j$(JOBS)
+	ctest --preset asan -j$(CTEST_JOBS) -L unit
+
+fuzz: deps
+	cmake --preset fuzz > /dev/null
+	cmake --build build-fuzz -j$(JOBS)
+	@for f in build-fuzz/bin/fuzz_*; do \
+	  name=$${f##*/fuzz_}; echo "== $$name (60 s)"; \
+	  $$f -max_total_time=$${FUZZ_SECONDS:-60} -print_final_stats=1 tests/fuzz/corpus/$$name || exit 1; \
+	done
+
+bench: build
+	@for b in $(BIN)/tbv_bench_*; do echo "== $$b"; $$b --benchmark_repetitions=5 --benchmark_report_aggregates_only=true || exit 1; done
+
+format:
+	git ls-files '*.cpp' '*.h' | xargs clang-format -i
+
+tidy: $(BUILD)/CMakeCache.txt
+	git ls-files 'pipeline/*.cpp' 'stages/*.cpp' | xargs clang-tidy -p $(BUILD) --quiet
+
+clean:
+	rm -rf $(BUILD) build-asan build-fuzz
+
+# ---------------------------------------------------------------------------------------------
+# Corpus regeneration
+#   make corpus LOGS=<dataset root | list file> OUT=<dir> [CONFIG=configs/default.yaml] -j N
+#   make log    LOG=<raw log dir> OUT=<dir> [CONFIG=...]      one log's chain (used by Slurm tasks)
+#   make shards LOGS=... OUT=... [CONFIG=...]                 the shard step alone
+# Per log: ingest -> groundmesh -> ortho, ingest -> rasterize, ingest -> perturb; then shard over
+# all logs. Every (log, stage) step is scripts/run-stage.sh, which compares a stamp of hashes
+# (stage binary, config sections, upstream stamps, raw log listing) with what made the current
+# output, so a re-run redoes exactly what is missing or stale and says "up to date" otherwise.
+# Bad logs are recorded as failed and the others go on (make -k semantics without -k).
+# ---------------------------------------------------------------------------------------------
+CONFIG ?= configs/default.yaml
+OUT ?= out
+TBV_THREADS ?= 0
+export TBV_THREADS
+export TBV_BIN_DIR := $(abspath $(BIN))
+LOG_STAGES := ingest groundmesh ortho rasterize perturb
+upstream_ingest :=
+upstream_groundmesh := ingest
+upstream_ortho := ingest groundmesh
+upstream_rasterize := ingest
+upstream_perturb := ingest
+
+ifneq ($(LOG),)
+LOG_DIRS := $(abspath $(LOG))
+else ifneq ($(LOGS),)
+LOG_DIRS := $(shell scripts/list-logs.sh $(LOGS))
+endif
+log_id = $(notdir $(1))
+stamp = $(OUT)/$(call log_id,$(1))/.tbv/$(2).stamp
+FINAL_STAMPS := $(foreach d,$(LOG_DIRS),$(call stamp,$(d),ortho) $(call stamp,$(d),rasterize) $(call stamp,$(d),perturb))
+
+.PHONY: corpus log shards corpus-check FORCE
+FORCE:
+
+corpus-check:
+	@if [ -z "$(strip $(LOG_DIRS))" ]; then echo "make corpus: no logs found (set LOGS=<dataset root or list file>, or LOG=<dir>)" >&2; exit 2; fi
+
+# One rule per (log, stage): its prerequisites are the upstream stamps.
+define LOG_STAGE_RULE
+$(call stamp,$(1),$(2)): $(foreach u,$(upstream_$(2)),$(call stamp,$(1),$(u))) FORCE | corpus-binaries
+	@scripts/run-stage.sh $(2) $(1) $(OUT) $(CONFIG) $(upstream_$(2))
+endef
+$(foreach d,$(LOG_DIRS),$(foreach s,$(LOG_STAGES),$(eval $(call LOG_STAGE_RULE,$(d),$(s)))))
+
+.PHONY: corpus-binaries
+corpus-binaries: corpus-check build
+
+log: $(FINAL_STAMPS)
+
+shards: corpus-check | corpus-binaries
+	@scripts/run-shard.sh $(OUT) $(CONFIG) $(LOG_DIRS)
+
+corpus: $(FINAL_STAMPS)
+	@$(MAKE) --no-print-directory shards LOGS="$(LOGS)" LOG="$(LOG)" OUT="$(OUT)" CONFIG="$(CONFIG)"

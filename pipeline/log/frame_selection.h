@@ -1,0 +1,47 @@
+#pragma once
+// Which LiDAR sweeps become frames, and which are ray-cast during warm-up.
+//
+// Frames (tbv-method.md §3.1, `generate_eval_timestamp_list.py`): visit the sweeps in time
+// order, skip unusable ones (a required camera without an image, or no pose), keep the first
+// usable sweep, then keep a sweep when its 2-D ego position is STRICTLY more than
+// frame_spacing_m (Euclidean, xy) from the last kept sweep.
+//
+// Casts (tbv-method.md §4.8, the BEV temporal loop): starting from last_cast_xy = (0, 0) and
+// no casts, a sweep is cast when it is usable and either it is a frame, or fewer than
+// warmup_casts casts have been done and it moved strictly more than warmup_min_motion_m from
+// the last cast. Every frame is a cast; "warm-up casts" are the casts that are not frames.
+// The ortho stage replays this schedule instead of re-deriving it.
+#include <Eigen/Core>
+
+#include <cstdint>
+#include <span>
+#include <vector>
+
+namespace tbv {
+
+struct SweepCandidate {
+  std::int64_t timestamp_ns = 0;
+  bool usable = false;                         // pose known and every required camera matched
+  Eigen::Vector2d xy = Eigen::Vector2d::Zero();  // ego position in the city frame at timestamp_ns
+};
+
+struct FrameSelectionOptions {
+  double frame_spacing_m = 5.0;
+  int warmup_casts = 10;
+  double warmup_min_motion_m = 0.5;
+};
+
+struct SweepSchedule {
+  std::vector<bool> is_frame;  // one entry per candidate
+  std::vector<bool> is_cast;   // frames included
+  std::vector<std::size_t> frames() const;        // indices of the frames, in time order
+  std::vector<std::size_t> warmup_casts() const;  // indices of casts that are not frames
+};
+
+/// Candidates must be in strictly increasing timestamp order (std::logic_error otherwise).
+std::vector<bool> select_frames(std::span<const SweepCandidate> sweeps, double frame_spacing_m);
+std::vector<bool> select_casts(std::span<const SweepCandidate> sweeps, const std::vector<bool>& is_frame,
+                               int warmup_casts, double warmup_min_motion_m);
+SweepSchedule schedule_sweeps(std::span<const SweepCandidate> sweeps, const FrameSelectionOptions& options);
+
+}  // namespace tbv

@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# One (log, stage) step of `make corpus`. Decides from a stamp whether the stage's output is
+# current, runs the stage when it is not, and keeps going when the log's data is bad.
+#
+#   run-stage.sh STAGE LOG_DIR OUT CONFIG [UPSTREAM_STAGE...]
+#
+# The stamp OUT/<log_id>/.tbv/<stage>.stamp holds the key the output was made with: the stage
+# binary's sha256, the hash of the config sections the stage reads, the upstream stamps (so a
+# rebuilt upstream stage re-runs everything below it) and, for ingest, a listing of the raw log
+# (names, sizes, mtimes). Same key and a record present -> "up to date", nothing runs.
+# A stage that fails on the log's data (exit 1) leaves a failed record and no stamp; this script
+# still exits 0 so the other logs go on. Any other failure (usage error, signal) is fatal.
+set -euo pipefail
+[[ $# -ge 4 ]] || { echo "usage: run-stage.sh STAGE LOG_DIR OUT CONFIG [UPSTREAM...]" >&2; exit 2; }
+stage=$1; log_dir=${2%/}; out=$3; config=$4; shift 4
+bin_dir=${TBV_BIN_DIR:-build/bin}
+exe="$bin_dir/tbv-$stage"
+log_id=$(basename "$log_dir")
+stamp_dir="$out/$log_id/.tbv"
+stamp="$stamp_dir/$stage.stamp"
+
+[[ -x "$exe" ]] || { echo "run-stage.sh: $exe not found (run make build)" >&2; exit 2; }
+
+key_parts() {
+  echo "stage $stage"
+  echo "binary $(sha256sum "$exe" | cut -d' ' -f1)"
+  echo "config $("$exe" --config "$config" --print-config-hash)"
+  local up
+  for up in "$@"; do
+    if [[ ! -f "$stamp_dir/$up.stamp" ]]; then
+      echo "MISSING-UPSTREAM $up"
+      return 0
+    fi
+    echo "upstream $up $(sha256sum < "$stamp_dir/$up.stamp" | cut -d' ' -f1)"
+  done
+  if [[ "$stage" == ingest ]]; then
+    echo "log $(cd "$log_dir" && find . -type f -printf '%P %s %T@\n' | LC_ALL=C sort | sha256sum | cut -d' ' -f1)"
+  fi
+}
+
+key=$(key_parts "$@")
+if grep -q '^MISSING-UPSTREAM' <<< "$key"; then
+  up=$(grep '^MISSING-UPSTREAM' <<< "$key" | cut -d' ' -f2)
+  echo "[corpus] $log_id $stage: skipped ($up did not complete)"
+  rm -f "$stamp"
+  exit 0
+fi
+if [[ -f "$stamp" && -f "$out/$log_id/$stage/record.json" ]] && [[ "$(cat "$stamp")" == "$key" ]]; then
+  echo "[corpus] $log_id $stage: up to date"
+  exit 0
+fi
+
+start=$(date +%s.%N)
+set +e
+"$exe" --config "$config" --out "$out" --threads "${TBV_THREADS:-0}" -q "$log_dir"
+status=$?
+set -e
+seconds=$(awk -v s="$start" -v e="$(date +%s.%N)" 'BEGIN { printf "%.1f", e - s }')
+if [[ $status -eq 0 ]]; then
+  mkdir -p "$stamp_dir"
+  printf '%s\n' "$key" > "$stamp.tmp.$$"
+  mv -f "$stamp.tmp.$$" "$stamp"
+  echo "[corpus] $log_id $stage: ok (${seconds} s)"
+elif [[ $status -eq 1 ]]; then
+  rm -f "$stamp"
+  echo "[corpus] $log_id $stage: FAILED (${seconds} s; reason in $out/$log_id/$stage/record.json)"
+else
+  echo "[corpus] $log_id $stage: stage exited with status $status" >&2
+  exit "$status"
+fi

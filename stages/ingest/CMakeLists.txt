@@ -1,0 +1,1 @@
+tbv_add_stage(ingest LIBS tbv_log)

@@ -1,0 +1,1 @@
+tbv_add_stage(shard LIBS tbv_corpus)
