@@ -20,7 +20,7 @@ deps:
 	@scripts/install-deps.sh --slurm
 
 $(BUILD)/CMakeCache.txt:
-	cmake --preset release -DCMAKE_BUILD_TYPE=Release > /dev/null
+	cmake -S . -B $(BUILD) -DCMAKE_BUILD_TYPE=Release > /dev/null
 
 build: deps $(BUILD)/CMakeCache.txt
 	cmake --build $(BUILD) -j$(JOBS)
@@ -68,7 +68,8 @@ CONFIG ?= configs/default.yaml
 OUT ?= out
 TBV_THREADS ?= 0
 export TBV_THREADS
-export TBV_BIN_DIR := $(abspath $(BIN))
+TBV_BIN_DIR ?= $(abspath $(BIN))
+export TBV_BIN_DIR
 LOG_STAGES := ingest groundmesh ortho rasterize perturb
 upstream_ingest :=
 upstream_groundmesh := ingest
@@ -98,8 +99,13 @@ $(call stamp,$(1),$(2)): $(foreach u,$(upstream_$(2)),$(call stamp,$(1),$(u))) F
 endef
 $(foreach d,$(LOG_DIRS),$(foreach s,$(LOG_STAGES),$(eval $(call LOG_STAGE_RULE,$(d),$(s)))))
 
+# The stage binaries are built first, unless SKIP_BUILD=1 (the tests, which run after the build).
 .PHONY: corpus-binaries
+ifeq ($(SKIP_BUILD),1)
+corpus-binaries: corpus-check
+else
 corpus-binaries: corpus-check build
+endif
 
 log: $(FINAL_STAMPS)
 

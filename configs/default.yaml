@@ -31,7 +31,7 @@ ingest:
 bev:
   # The BEV canvas shared by the orthoimage, the map raster, the accuracy check and previews.
   # North-up in city axes; centre pixel (half_extent_px, half_extent_px) sits on the ego position
-  # snapped to the resolution grid (see docs/architecture.md, "The BEV canvas").
+  # snapped to the resolution grid (render/bev_canvas.h; docs/stages/rasterize.md, "The canvas").
   resolution_m_per_px: 0.02
   half_extent_m: 20.0
 
@@ -57,28 +57,52 @@ groundmesh:
   draco_decoding_speed: 0
 
 ortho:
-  # raycast: forward casting of camera pixels onto the mesh (the TbV method);
-  # inverse: every BEV pixel's ground point projected into the buffered images (dense).
+  # raycast: forward casting of every unmasked camera pixel centre onto the ground mesh (the TbV
+  # method; nearest front-facing hit, each image cast once when it enters the ring buffer);
+  # inverse: every BEV pixel's ground point projected into the buffered images (bilinear,
+  # Embree occlusion test, 64x64 tile culling). docs/stages/ortho.md.
   mode: raycast
+  # Images kept per camera (TbV: 10, i.e. <= 70 images); frames use only past and present casts.
   ring_buffer_per_camera: 10
+  # A ground point is used only within this Euclidean distance of the camera centre (TbV: 25 m).
   max_range_m: 25.0
+  # Hits closer than this to the camera centre (and all behind it) are impossible (ray tnear).
+  min_range_m: 0.01
+  # The AV2 "is ground" filter against the 0.3 m ground raster: keep |z - h| <= threshold or z < h.
+  ground_filter: true
   ground_filter_threshold_m: 0.3
+  # Holes inside the observed region narrower than about 2x this (px) are filled from their rim
+  # (valid mask 128); 0 = no filling. Never-observed pixels stay 0 in the valid mask.
   hole_fill_max_px: 8
+  # jpg: <ts>.sensor.jpg at jpeg_quality (4:2:0); png: lossless <ts>.sensor.png.
   output_format: jpg
   jpeg_quality: 90
+  # libjpeg-turbo DCT scaling of the camera JPEGs: 0 = auto per camera (the largest 1/s whose
+  # pixel still resolves the BEV lattice at max_range_m: s * max_range / f <= resolution; at TbV
+  # sizes and 2 cm this is full resolution for all cameras), or a fixed 1, 2, 4, 8.
+  decode_scale: 0
+  # Ego-body mask polygons <camera>.json (TbV defaults), relative to this config file's folder;
+  # "" = no masks.
+  mask_dir: masks
+  # inverse mode: the occlusion ray to a ground point stops this short of it (m).
+  occlusion_epsilon_m: 0.01
 
 rasterize:
+  # The BEV map raster (docs/stages/rasterize.md). Lengths are metres; the canvas resolution
+  # (bev.resolution_m_per_px) turns them into pixels (0.12 m = 6 px at 2 cm).
   # false = pixel-aligned with the orthoimage (default); true = the reference's map window
   # origin trunc(e) - 20 m, offset by frac(e) from the sensor image (for comparison only).
   reference_window_offset: false
-  line_width_px: 6
-  double_line_width_px: 12
-  double_line_offset_m: 0.152
-  dash_length_m: 1.0
-  dash_gap_m: 1.0
-  crosswalk_stripe_m: 0.5
-  stop_line_width_m: 0.5
-  draw_stop_lines: true
+  line_width_m: 0.12          # single lines (TbV: 6 px)
+  double_line_width_m: 0.24   # each line of a double mark (TbV: 12 px)
+  double_line_offset_m: 0.152 # each line of a double mark this far left/right (TbV: 7.6 px)
+  dash_length_m: 1.0          # painted dash, round caps included
+  dash_gap_m: 1.0             # pattern stretched to a whole number of pieces per lane segment
+  crosswalk_stripe_m: 0.5     # nominal stripe length: ceil(L / 0.5) points, gray first
+  stop_line_width_m: 0.5      # TbV: 25 px
+  draw_stop_lines: true       # white line at the start of every intersection lane (BEV only)
+  boundary_samples: 100       # boundaries resampled by arc length before styling (TbV: 100)
+  anti_alias: true            # exact-area anti-aliasing; false = hard 8-connected edges
 
 perturb:
   # The six synthetic negatives of every frame (tbv-method.md §7, docs/stages/perturb.md).

@@ -73,8 +73,37 @@ std::vector<std::string> split_key(std::string_view dotted) {
 
 }  // namespace
 
+namespace {
+
+/// Values of `overrides` replace those of `base`, object by object (lists are replaced whole).
+void merge_into(nlohmann::json& base, const nlohmann::json& overrides) {
+  for (const auto& [key, value] : overrides.items()) {
+    if (value.is_object() && base.contains(key) && base[key].is_object())
+      merge_into(base[key], value);
+    else
+      base[key] = value;
+  }
+}
+
+}  // namespace
+
 Config Config::load_file(const std::filesystem::path& path) {
-  return from_yaml(read_file(path), path.string());
+  Config config = from_yaml(read_file(path), path.string());
+  // `base: other.yaml` (relative to this file) makes this file a set of overrides of another,
+  // so variants such as configs/test.yaml stay in step with configs/default.yaml.
+  if (config.root_.contains("base")) {
+    const nlohmann::json base_name = config.root_["base"];
+    TBV_CHECK(base_name.is_string(), path.string(), "'base' must name another config file");
+    const std::filesystem::path base_path = path.parent_path() / base_name.get<std::string>();
+    TBV_CHECK(std::filesystem::weakly_canonical(base_path) != std::filesystem::weakly_canonical(path), path.string(),
+              "'base' names the file itself");
+    Config merged = load_file(base_path);
+    config.root_.erase("base");
+    merge_into(merged.root_, config.root_);
+    merged.origin_ = path.string();
+    return merged;
+  }
+  return config;
 }
 
 Config Config::from_yaml(std::string_view yaml_text, std::string origin) {

@@ -1,3 +1,8 @@
 tbv_add_library(corpus
   SOURCES corpus_shards.cpp
   DEPS tbv_log tbv_map tbv_formats tbv_core)
+
+# The demo report needs OpenCV and the BEV canvas; kept apart so tbv-shard stays light.
+tbv_add_library(corpus_report
+  SOURCES corpus_report.cpp
+  DEPS tbv_render tbv_log tbv_imageio tbv_core)

@@ -2,6 +2,7 @@
 
 #include <gtest/gtest.h>
 
+#include "core/files.h"
 #include "test_support.h"
 
 namespace tbv {
@@ -64,6 +65,32 @@ TEST(Config, DefaultConfigLoadsAndHasEverySection) {
   for (const char* section : {"ingest", "bev", "groundmesh", "ortho", "rasterize", "perturb", "shard"})
     EXPECT_TRUE(config.has(section)) << section;
   EXPECT_DOUBLE_EQ(config.get<double>("bev.resolution_m_per_px"), 0.02);
+}
+
+}  // namespace
+}  // namespace tbv
+
+namespace tbv {
+namespace {
+
+TEST(Config, BaseFileIsMergedSectionBySection) {
+  testing::ScratchDir dir;
+  write_file_atomic(dir / "base.yaml", "a:\n  x: 1\n  y: 2\nb:\n  list: [1, 2]\n");
+  write_file_atomic(dir / "child.yaml", "base: base.yaml\na:\n  y: 3\nb:\n  list: [9]\nc: true\n");
+  const Config config = Config::load_file(dir / "child.yaml");
+  EXPECT_EQ(config.get<int>("a.x"), 1);
+  EXPECT_EQ(config.get<int>("a.y"), 3);
+  EXPECT_EQ(config.get<std::vector<int>>("b.list"), std::vector<int>{9});
+  EXPECT_TRUE(config.get<bool>("c"));
+  EXPECT_FALSE(config.has("base"));
+  EXPECT_EQ(config.origin(), (dir / "child.yaml").string());
+}
+
+TEST(Config, TestConfigIsDefaultPlusItsOverrides) {
+  const Config def = Config::load_file(testing::source_dir() / "configs" / "default.yaml");
+  const Config test = Config::load_file(testing::source_dir() / "configs" / "test.yaml");
+  EXPECT_FALSE(test.get<bool>("ingest.require_camera_images"));
+  EXPECT_EQ(def.hash_of({"rasterize", "perturb", "ortho"}), test.hash_of({"rasterize", "perturb", "ortho"}));
 }
 
 }  // namespace

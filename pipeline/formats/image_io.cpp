@@ -1,0 +1,197 @@
+#include "formats/image_io.h"
+
+#include <turbojpeg.h>
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include <algorithm>
+#include <cctype>
+#include <memory>
+#include <vector>
+
+#include "core/error.h"
+#include "core/files.h"
+
+namespace tbv::image {
+namespace {
+
+// Larger images are refused before any allocation: a corrupt header must not make us reserve
+// gigabytes. 2^28 pixels is 16x a 4K frame, far above anything the pipeline handles.
+constexpr long long kMaxPixels = 1LL << 28;
+
+struct TjHandleCloser {
+  void operator()(void* handle) const { tjDestroy(handle); }
+};
+using TjHandle = std::unique_ptr<void, TjHandleCloser>;
+
+// One decompressor / compressor per thread: creating them costs far more than a header parse.
+tjhandle decompressor() {
+  thread_local TjHandle handle(tjInitDecompress());
+  if (!handle) fail("libturbojpeg", "tjInitDecompress failed");
+  return handle.get();
+}
+
+tjhandle compressor() {
+  thread_local TjHandle handle(tjInitCompress());
+  if (!handle) fail("libturbojpeg", "tjInitCompress failed");
+  return handle.get();
+}
+
+struct JpegHeader {
+  int width = 0;
+  int height = 0;
+};
+
+JpegHeader parse_jpeg_header(std::string_view bytes, const std::string& where) {
+  TBV_CHECK(bytes.size() >= 4, where, "not a JPEG ({} bytes)", bytes.size());
+  const auto* data = reinterpret_cast<const unsigned char*>(bytes.data());
+  TBV_CHECK(data[0] == 0xFF && data[1] == 0xD8, where, "not a JPEG (no SOI marker)");
+  JpegHeader header;
+  int subsampling = 0;
+  int colorspace = 0;
+  if (tjDecompressHeader3(decompressor(), data, static_cast<unsigned long>(bytes.size()),
+                          &header.width, &header.height, &subsampling, &colorspace) != 0) {
+    fail(where, "corrupt JPEG header: {}", tjGetErrorStr2(decompressor()));
+  }
+  TBV_CHECK(header.width > 0 && header.height > 0 &&
+                static_cast<long long>(header.width) * header.height <= kMaxPixels,
+            where, "implausible JPEG size {}x{}", header.width, header.height);
+  return header;
+}
+
+tjscalingfactor scaling_factor(int scale_denominator, const std::string& where) {
+  TBV_CHECK(scale_denominator == 1 || scale_denominator == 2 || scale_denominator == 4 ||
+                scale_denominator == 8,
+            where, "JPEG scale denominator must be 1, 2, 4 or 8 (got {})", scale_denominator);
+  int count = 0;
+  const tjscalingfactor* factors = tjGetScalingFactors(&count);
+  for (int i = 0; factors != nullptr && i < count; ++i) {
+    if (factors[i].num == 1 && factors[i].denom == scale_denominator) return factors[i];
+  }
+  fail(where, "libturbojpeg does not offer scaling 1/{}", scale_denominator);
+}
+
+std::string lower_extension(const std::filesystem::path& path) {
+  std::string ext = path.extension().string();
+  std::transform(ext.begin(), ext.end(), ext.begin(),
+                 [](unsigned char c) { return static_cast<char>(std::tolower(c)); });
+  return ext;
+}
+
+// OpenCV stores colour images as BGR(A); the files and the rest of tbvgen use RGB(A).
+cv::Mat swap_red_blue(const cv::Mat& image) {
+  if (image.channels() == 3) {
+    cv::Mat out;
+    cv::cvtColor(image, out, cv::COLOR_BGR2RGB);
+    return out;
+  }
+  if (image.channels() == 4) {
+    cv::Mat out;
+    cv::cvtColor(image, out, cv::COLOR_BGRA2RGBA);
+    return out;
+  }
+  return image;
+}
+
+}  // namespace
+
+cv::Size jpeg_size(std::string_view bytes, const std::string& where) {
+  const JpegHeader header = parse_jpeg_header(bytes, where);
+  return {header.width, header.height};
+}
+
+cv::Mat decode_jpeg(std::string_view bytes, const std::string& where, int scale_denominator) {
+  const tjscalingfactor factor = scaling_factor(scale_denominator, where);
+  const JpegHeader header = parse_jpeg_header(bytes, where);
+  const int width = TJSCALED(header.width, factor);
+  const int height = TJSCALED(header.height, factor);
+  cv::Mat rgb(height, width, CV_8UC3);
+  // Warnings (a truncated scan, bad Huffman data) are treated as corrupt data, not ignored:
+  // a half-grey image must not flow silently into the orthoimage.
+  const int status = tjDecompress2(decompressor(), reinterpret_cast<const unsigned char*>(bytes.data()),
+                                   static_cast<unsigned long>(bytes.size()), rgb.data, width,
+                                   static_cast<int>(rgb.step[0]), height, TJPF_RGB,
+                                   TJFLAG_STOPONWARNING);
+  if (status != 0) fail(where, "corrupt JPEG data: {}", tjGetErrorStr2(decompressor()));
+  return rgb;
+}
+
+cv::Mat read_jpeg(const std::filesystem::path& path, int scale_denominator) {
+  return decode_jpeg(read_file(path), path.string(), scale_denominator);
+}
+
+std::string encode_jpeg(const cv::Mat& rgb, int quality) {
+  TBV_CHECK(!rgb.empty() && rgb.depth() == CV_8U && (rgb.channels() == 3 || rgb.channels() == 1),
+            "encode_jpeg", "need a non-empty 8-bit RGB or gray image (type {})", rgb.type());
+  TBV_CHECK(quality >= 1 && quality <= 100, "encode_jpeg", "quality {} is not in 1..100", quality);
+  const bool gray = rgb.channels() == 1;
+  const cv::Mat contiguous = rgb.isContinuous() ? rgb : rgb.clone();
+  unsigned char* out = nullptr;
+  unsigned long out_size = 0;
+  const int status =
+      tjCompress2(compressor(), contiguous.data, contiguous.cols, static_cast<int>(contiguous.step[0]),
+                  contiguous.rows, gray ? TJPF_GRAY : TJPF_RGB, &out, &out_size,
+                  gray ? TJSAMP_GRAY : TJSAMP_420, quality, 0);
+  std::unique_ptr<unsigned char, void (*)(unsigned char*)> owned(out, tjFree);
+  if (status != 0) fail("encode_jpeg", "tjCompress2 failed: {}", tjGetErrorStr2(compressor()));
+  return std::string(reinterpret_cast<const char*>(out), out_size);
+}
+
+std::string encode_png(const cv::Mat& image, int compression) {
+  TBV_CHECK(!image.empty() && (image.depth() == CV_8U || image.depth() == CV_16U) &&
+                (image.channels() == 1 || image.channels() == 3 || image.channels() == 4),
+            "encode_png", "need a non-empty 8/16-bit gray, RGB or RGBA image (type {})", image.type());
+  TBV_CHECK(compression >= 0 && compression <= 9, "encode_png", "compression {} is not in 0..9",
+            compression);
+  // Level 1 keeps OpenCV's own default, zlib level 1 with the Z_RLE strategy: on flat-colour
+  // map rasters it is both the fastest and (measured, docs/stages/rasterize.md) about as small
+  // as level 1 with the default strategy. Setting IMWRITE_PNG_COMPRESSION alone would silently
+  // switch the strategy to Z_DEFAULT_STRATEGY, so the strategy is always given explicitly.
+  const int strategy = compression <= 1 ? cv::IMWRITE_PNG_STRATEGY_RLE : cv::IMWRITE_PNG_STRATEGY_DEFAULT;
+  const std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, compression, cv::IMWRITE_PNG_STRATEGY,
+                                   strategy};
+  std::vector<unsigned char> buffer;
+  try {
+    if (!cv::imencode(".png", swap_red_blue(image), buffer, params)) {
+      fail("encode_png", "cv::imencode failed");
+    }
+  } catch (const cv::Exception& e) {
+    fail("encode_png", "cv::imencode failed: {}", e.what());
+  }
+  return std::string(buffer.begin(), buffer.end());
+}
+
+cv::Mat decode_png(std::string_view bytes, const std::string& where) {
+  static constexpr unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
+  TBV_CHECK(bytes.size() >= 8 && std::equal(kSignature, kSignature + 8,
+                                            reinterpret_cast<const unsigned char*>(bytes.data())),
+            where, "not a PNG (bad signature)");
+  cv::Mat decoded;
+  try {
+    const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8UC1,
+                      const_cast<char*>(bytes.data()));  // imdecode only reads it
+    decoded = cv::imdecode(raw, cv::IMREAD_UNCHANGED);
+  } catch (const cv::Exception& e) {
+    fail(where, "corrupt PNG: {}", e.what());
+  }
+  TBV_CHECK(!decoded.empty(), where, "corrupt PNG (cv::imdecode failed)");
+  return swap_red_blue(decoded);
+}
+
+void write_jpeg(const std::filesystem::path& path, const cv::Mat& rgb, int quality) {
+  write_file_atomic(path, encode_jpeg(rgb, quality));
+}
+
+void write_png(const std::filesystem::path& path, const cv::Mat& image, int compression) {
+  write_file_atomic(path, encode_png(image, compression));
+}
+
+cv::Mat read_image(const std::filesystem::path& path) {
+  const std::string ext = lower_extension(path);
+  if (ext == ".png") return decode_png(read_file(path), path.string());
+  if (ext == ".jpg" || ext == ".jpeg") return read_jpeg(path);
+  fail(path.string(), "unsupported image extension '{}' (expected .png, .jpg or .jpeg)", ext);
+}
+
+}  // namespace tbv::image

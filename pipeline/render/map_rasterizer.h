@@ -1,0 +1,97 @@
+#pragma once
+// The BEV map raster (TbV method §5): a local VectorMap drawn on a BevCanvas as a CV_8UC3 RGB
+// image, layers back to front:
+//   0 background black, 1 drivable areas, 2 lane polygons, 3 lane boundaries (per lane in map
+//   order: right then left, each only if flagged), 4 stop lines (intersection lanes),
+//   5 crosswalks (striped).
+// Every edge is anti-aliased and sub-pixel accurate (OpenCV LINE_AA with fractional-bit
+// vertices), geometry is clipped to the canvas, and the output is deterministic.
+// Conventions and deviations from the reference: docs/stages/rasterize.md.
+#include <opencv2/core.hpp>
+
+#include <cstdint>
+#include <map>
+
+#include "map/local_map.h"
+#include "map/vector_map.h"
+#include "render/bev_canvas.h"
+#include "render/bev_draw.h"
+#include "render/lane_mark_style.h"
+
+namespace tbv {
+
+class Config;
+
+/// Which boundaries of a lane are drawn (perturbations switch them off).
+struct LaneRenderFlags {
+  bool left = true;
+  bool right = true;
+  bool operator==(const LaneRenderFlags&) const = default;
+};
+/// Keyed by lane id; a lane that is absent draws both boundaries.
+using RenderFlags = std::map<std::int64_t, LaneRenderFlags>;
+
+/// The `rasterize:` config section (lengths in metres, converted with the canvas resolution).
+struct MapRasterOptions {
+  double line_width_m = 0.12;          // single lines: 6 px at 2 cm
+  double double_line_width_m = 0.24;   // each line of a double mark: 12 px
+  double double_line_offset_m = 0.152; // +-7.6 px: centre spacing 15.2 px, gap ~3 px
+  double dash_length_m = 1.0;
+  double dash_gap_m = 1.0;
+  double crosswalk_stripe_m = 0.5;
+  double stop_line_width_m = 0.5;      // 25 px
+  bool draw_stop_lines = true;
+  int boundary_samples = 100;          // boundaries resampled by arc length before styling
+  bool anti_alias = true;              // false: hard 8-connected edges (for comparisons)
+
+  /// Reads rasterize.* (every key optional, defaults above); tbv::Error for invalid values.
+  static MapRasterOptions from_config(const Config& config);
+};
+
+/// What was drawn (entities that touched the canvas), for logs and tests.
+struct RasterStats {
+  int drivable_areas = 0;
+  int lane_polygons = 0;
+  int boundary_strokes = 0;
+  int stop_lines = 0;
+  int crosswalks = 0;
+  int crosswalks_unfit = 0;  // rectangle fit failed: skipped with a warning (reference raises)
+};
+
+class MapRasterizer {
+ public:
+  explicit MapRasterizer(MapRasterOptions options = {});
+
+  /// A fresh size_px x size_px CV_8UC3 RGB raster of `map` (all of it; pass the local map).
+  cv::Mat render(const VectorMap& map, const BevCanvas& canvas, const RenderFlags& flags = {},
+                 RasterStats* stats = nullptr) const;
+  /// The same for a LocalMap: its lanes (with their render flags), crossings and drivable areas.
+  cv::Mat render(const LocalMap& local, const BevCanvas& canvas, RasterStats* stats = nullptr) const;
+
+  // The layers, each drawn through a painter on the canvas image (render() calls them in this
+  // order). Public so that previews and tests can compose them.
+  void draw_drivable_areas(BevPainter& painter, const VectorMap& map, RasterStats* stats = nullptr) const;
+  void draw_lane_polygons(BevPainter& painter, const VectorMap& map, RasterStats* stats = nullptr) const;
+  void draw_lane_boundaries(BevPainter& painter, const VectorMap& map, const RenderFlags& flags,
+                            RasterStats* stats = nullptr) const;
+  void draw_stop_lines(BevPainter& painter, const VectorMap& map, RasterStats* stats = nullptr) const;
+  void draw_crosswalks(BevPainter& painter, const VectorMap& map, RasterStats* stats = nullptr) const;
+
+  /// One boundary polyline (city, 3-D; z ignored) with the style of `type` on `side`.
+  /// Returns the number of strokes that reached the canvas.
+  int draw_boundary(BevPainter& painter, const Polyline3& boundary, LaneMarkType type, BoundarySide side) const;
+
+  const MapRasterOptions& options() const { return options_; }
+
+ private:
+  MapRasterOptions options_;
+};
+
+/// The plain VectorMap + RenderFlags that render(const LocalMap&) draws.
+VectorMap vector_map_of(const LocalMap& local, RenderFlags* flags);
+
+/// Shorthand for MapRasterizer(options).render(map, canvas, flags).
+cv::Mat render_map_raster(const VectorMap& map, const BevCanvas& canvas, const RenderFlags& flags = {},
+                          const MapRasterOptions& options = {});
+
+}  // namespace tbv

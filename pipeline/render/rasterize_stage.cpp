@@ -1,0 +1,138 @@
+#include "render/rasterize_stage.h"
+
+#include <fmt/format.h>
+#include <oneapi/tbb/parallel_for.h>
+#include <opencv2/imgproc.hpp>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+
+#include "core/config.h"
+#include "core/error.h"
+#include "core/files.h"
+#include "formats/image_io.h"
+#include "labels/annotations.h"
+#include "labels/frame_labels.h"
+#include "render/bev_canvas.h"
+#include "render/map_rasterizer.h"
+
+namespace tbv {
+namespace {
+
+using nlohmann::json;
+
+constexpr int kPreviewPx = 400;
+
+LabelRule label_rule(const Config& config) {
+  const std::string rule = config.get_or<std::string>("labels.rule", "paper");
+  if (rule == "paper") return LabelRule::paper;
+  if (rule == "reference") return LabelRule::reference;
+  fail(config.origin(), "key 'labels.rule' must be paper or reference (got '{}')", rule);
+}
+
+/// labels.json: every frame's label under both rules, with the configured rule's verdict
+/// flattened into is_match / category / class_index / class_name for the shard stage.
+json labels_json(const AnnotatedLog& log, const IngestShard& shard, LabelRule rule) {
+  json frames = json::array();
+  for (const ShardFrame& frame : shard.frames) {
+    const FrameLabel label = label_frame(&log, shard.log_id, frame.timestamp_ns, frame_ego_xy(frame));
+    json entry = frame_labels_to_json(label, &log);
+    const RuleLabel& verdict = label.rule(rule);
+    entry["is_match"] = verdict.is_match;
+    entry["category"] = std::string(change_category_name(verdict.category));
+    entry["class_index"] = class_index(verdict.map_class);
+    entry["class_name"] = std::string(map_change_class_name(verdict.map_class));
+    frames.push_back(std::move(entry));
+  }
+  return {{"format", "tbvgen.labels/1"},
+          {"log_id", shard.log_id},
+          {"rule", std::string(label_rule_name(rule))},
+          {"frames", std::move(frames)}};
+}
+
+/// Writes labels.json when labels.annotations names a file that has this log; returns whether
+/// it did, and adds the annotation file to the inputs.
+bool write_labels(const StageContext& context, const IngestShard& shard, StageOutcome& outcome) {
+  const std::string path = context.config.get_or<std::string>("labels.annotations", "");
+  if (path.empty()) return false;
+  const fs::path file = fs::absolute(path);
+  const AnnotationSet set = load_annotations(file);
+  outcome.inputs.push_back(digest_file(file, file.parent_path()));
+  const AnnotatedLog* log = set.find(shard.log_id);
+  if (log == nullptr) return false;
+  const json out = labels_json(*log, shard, label_rule(context.config));
+  write_file_atomic(context.staging_dir / "labels.json", out.dump(2) + "\n");
+  return true;
+}
+
+}  // namespace
+
+MapStageInputs load_map_stage_inputs(const StageContext& context) {
+  MapStageInputs in;
+  in.shard = load_ingest_shard(context.stage_dir("ingest"));
+  TBV_CHECK(!in.shard.files.vector_map.empty(), context.log_id, "the ingest shard names no vector map");
+  const fs::path map_path = context.log_dir / in.shard.files.vector_map;
+  in.map = VectorMap::load_file(map_path);
+  in.index = MapIndex(in.map);
+  in.inputs.push_back(digest_file(map_path, context.log_dir));
+  return in;
+}
+
+Eigen::Vector2d frame_ego_xy(const ShardFrame& frame) {
+  return {frame.city_SE3_ego.tx, frame.city_SE3_ego.ty};
+}
+
+std::string frame_file_name(std::int64_t timestamp_ns, std::string_view suffix) {
+  return fmt::format("{}{}", timestamp_ns, suffix);
+}
+
+cv::Mat downscale(const cv::Mat& image, int size_px) {
+  cv::Mat out;
+  cv::resize(image, out, cv::Size(size_px, size_px), 0, 0, cv::INTER_AREA);
+  return out;
+}
+
+std::string RasterizeStage::description() const {
+  return "Renders the unperturbed BEV map raster <ts>.map.png of every frame (and labels.json of real changes "
+         "when labels.annotations is set).";
+}
+
+void RasterizeStage::add_options(CLI::App& app) {
+  app.add_flag("--preview", preview_, "Also write preview/<ts>.map.png (400 px) per frame");
+}
+
+StageOutcome RasterizeStage::run(const StageContext& context) {
+  const MapStageInputs in = load_map_stage_inputs(context);
+  const BevCanvasSpec spec = BevCanvasSpec::from_config(context.config);
+  const MapRasterizer rasterizer(MapRasterOptions::from_config(context.config));
+  LocalMapOptions local_options;
+  local_options.lane_range_m = spec.half_extent_m;
+  if (preview_) fs::create_directories(context.staging_dir / "preview");
+
+  const auto& frames = in.shard.frames;
+  std::vector<double> ms(frames.size(), 0.0);
+  oneapi::tbb::parallel_for(std::size_t{0}, frames.size(), [&](std::size_t i) {
+    const auto start = std::chrono::steady_clock::now();
+    const Eigen::Vector2d ego = frame_ego_xy(frames[i]);
+    const LocalMap local = LocalMap::build(in.map, ego, local_options, &in.index);
+    const cv::Mat raster = rasterizer.render(local, BevCanvas(ego, spec));
+    ms[i] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    image::write_png(context.staging_dir / frame_file_name(frames[i].timestamp_ns, ".map.png"), raster);
+    if (preview_)
+      image::write_png(context.staging_dir / "preview" / frame_file_name(frames[i].timestamp_ns, ".map.png"),
+                       downscale(raster, kPreviewPx), 9);
+  });
+
+  StageOutcome outcome;
+  outcome.inputs = in.inputs;
+  const bool labelled = write_labels(context, in.shard, outcome);
+  double total_ms = 0.0;
+  for (double m : ms) total_ms += m;
+  const double mean_ms = frames.empty() ? 0.0 : total_ms / static_cast<double>(frames.size());
+  outcome.summary = {{"frames", frames.size()}, {"labels", labelled}};
+  outcome.summary_line = fmt::format("{} frames, {:.1f} ms per raster{}", frames.size(), mean_ms,
+                                     labelled ? ", labels.json written" : "");
+  return outcome;
+}
+
+}  // namespace tbv

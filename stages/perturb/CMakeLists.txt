@@ -1,0 +1,1 @@
+tbv_add_stage(perturb LIBS tbv_perturb)

@@ -1,0 +1,1 @@
+tbv_add_stage(rasterize LIBS tbv_render)

@@ -1,0 +1,1 @@
+tbv_add_stage(report LIBS tbv_corpus_report)

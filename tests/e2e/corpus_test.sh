@@ -1,0 +1,114 @@
+#!/usr/bin/env bash
+# End-to-end test of corpus regeneration through the Makefile, on simulated logs:
+#   1. an uninterrupted `make corpus -j2` (reference result);
+#   2. a second run does nothing and says so;
+#   3. kill -9 at random points (KILLS times, default 5) then a resume -> byte-identical corpus;
+#   4. -j1 with one thread per stage -> byte-identical corpus;
+#   5. a changed perturb value re-runs exactly perturb (+ shard); a rebuilt rasterize binary
+#      re-runs exactly rasterize (+ shard);
+#   6. bad logs (truncated feather, missing camera, malformed map) fail with one-line reasons
+#      in the manifest while every other log is complete.
+# Usage: corpus_test.sh BUILD_DIR [WORK_DIR]     (KILLS=N for more kill points: make stress)
+set -euo pipefail
+repo=$(cd "$(dirname "$0")/../.." && pwd)
+build=$(cd "${1:?usage: corpus_test.sh BUILD_DIR [WORK_DIR]}" && pwd)
+work=${2:-$build/test-scratch/corpus_test}
+kills=${KILLS:-5}
+bin="$build/bin"
+rm -rf "$work"; mkdir -p "$work"
+cd "$repo"
+
+pass=0; failures=0
+check() {  # check "description" command...
+  local what=$1; shift
+  if "$@"; then echo "PASS: $what"; pass=$((pass + 1)); else echo "FAIL: $what"; failures=$((failures + 1)); fi
+}
+corpus() {  # corpus OUT [make args...]
+  local out=$1; shift
+  make --no-print-directory -s corpus BUILD="$build" SKIP_BUILD=1 LOGS="$work/logs" OUT="$out" CONFIG="$work/config.yaml" "$@"
+}
+same_corpus() { cmp -s "$1/manifest.json" "$2/manifest.json" && diff -rq "$1/shards" "$2/shards" > /dev/null; }
+
+# --- inputs: two short procedural logs, the test config ---
+"$bin/tbv-simulate" --out "$work/logs" --seed 11 --duration "${SIM_SECONDS:-6}" > "$work/sim1.txt"
+"$bin/tbv-simulate" --out "$work/logs" --seed 12 --duration "${SIM_SECONDS:-6}" > "$work/sim2.txt"
+log1=$(tail -n1 "$work/sim1.txt"); log2=$(tail -n1 "$work/sim2.txt")
+cp configs/test.yaml "$work/config.yaml"
+sed -i 's/^\(\s*require_camera_images:\).*/\1 true/' "$work/config.yaml"
+
+# 1. reference run (its duration bounds the kill points of step 3)
+SECONDS=0
+corpus "$work/A" -j2 > "$work/run_a.txt" 2>&1 || { cat "$work/run_a.txt"; echo "FAIL: reference corpus run"; exit 1; }
+full=$SECONDS
+check "reference corpus has a manifest and shards" test -s "$work/A/manifest.json" -a -n "$(ls "$work/A/shards")"
+check "manifest lists both logs as ok" python3 - "$work/A/manifest.json" "$log1" "$log2" <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1]))
+ok = {l["log_id"] for l in m["logs"] if l["status"] == "ok"}
+sys.exit(0 if set(sys.argv[2:]) <= ok and not m["failed_logs"] and m["counts"]["samples"] > 0 else 1)
+PY
+
+# 2. a re-run does nothing and says so
+corpus "$work/A" -j2 > "$work/run_a2.txt" 2>&1
+check "re-run after success runs no stage" bash -c "! grep -E ': ok \(' '$work/run_a2.txt' && grep -q 'up to date' '$work/run_a2.txt'"
+
+# 3. kill -9 at random points, then resume
+[[ $full -ge 2 ]] || full=2
+RANDOM=7  # reproducible kill points
+for i in $(seq 1 "$kills"); do
+  delay_ms=$(( (RANDOM % (full * 1000 - 200)) + 100 ))
+  setsid bash -c "cd '$repo' && make --no-print-directory -s corpus BUILD='$build' SKIP_BUILD=1 LOGS='$work/logs' OUT='$work/B' CONFIG='$work/config.yaml' -j2" > /dev/null 2>&1 &
+  pid=$!
+  sleep "$(awk -v ms="$delay_ms" 'BEGIN { printf "%.3f", ms / 1000 }')"
+  kill -9 -- "-$pid" 2>/dev/null || true
+  wait "$pid" 2>/dev/null || true
+  echo "killed run $i after ${delay_ms} ms"
+done
+corpus "$work/B" -j2 > "$work/run_b.txt" 2>&1 || true
+check "resumed corpus after $kills kill -9 is byte-identical" same_corpus "$work/A" "$work/B"
+
+# 4. -j1 and one thread per stage
+TBV_THREADS=1 corpus "$work/C" -j1 > "$work/run_c.txt" 2>&1 || true
+check "-j1 / 1 thread corpus is byte-identical to -j2 / all threads" same_corpus "$work/A" "$work/C"
+
+# 5. staleness: a config value, then a rebuilt binary
+sed -i 's/^\(\s*max_attempts:\).*/\1 99/' "$work/config.yaml"
+corpus "$work/A" -j2 > "$work/run_cfg.txt" 2>&1 || true
+ran=$(grep -oE '^\[corpus\] [^ ]+ [a-z]+: ok' "$work/run_cfg.txt" | awk '{print $3}' | sort -u | tr -d ':' | xargs)
+check "changed perturb.max_attempts re-runs exactly perturb (ran: $ran)" test "$ran" = "perturb"
+cp -r "$bin" "$work/bin2"
+printf 'rebuilt' >> "$work/bin2/tbv-rasterize"   # a different binary that still runs
+TBV_BIN_DIR="$work/bin2" corpus "$work/A" -j2 > "$work/run_bin.txt" 2>&1 || true
+ran=$(grep -oE '^\[corpus\] [^ ]+ [a-z]+: ok' "$work/run_bin.txt" | awk '{print $3}' | sort -u | tr -d ':' | xargs)
+check "a rebuilt tbv-rasterize re-runs exactly rasterize (ran: $ran)" test "$ran" = "rasterize"
+
+# 6. bad logs beside good ones
+mkdir -p "$work/badlogs"
+for l in "$log1" "$log2"; do cp -r "$work/logs/$l" "$work/badlogs/"; done
+cp -r "$work/logs/$log1" "$work/badlogs/trunc_feather_log"
+f=$(ls "$work/badlogs/trunc_feather_log/sensors/lidar/"*.feather | head -n1); head -c 300 "$f" > "$f.tmp" && mv "$f.tmp" "$f"
+cp -r "$work/logs/$log1" "$work/badlogs/missing_camera_log"
+rm -rf "$work/badlogs/missing_camera_log/sensors/cameras/ring_side_left"
+cp -r "$work/logs/$log1" "$work/badlogs/bad_map_log"
+m=$(ls "$work/badlogs/bad_map_log/map/"log_map_archive_*.json); head -c 1000 "$m" > "$m.tmp" && mv "$m.tmp" "$m"
+set +e
+make --no-print-directory -s corpus BUILD="$build" SKIP_BUILD=1 LOGS="$work/badlogs" OUT="$work/D" CONFIG="$work/config.yaml" -j2 > "$work/run_d.txt" 2>&1
+status=$?
+set -e
+check "corpus with bad logs exits non-zero (status $status)" test "$status" -ne 0
+check "bad logs are failed with one-line reasons, good logs complete" python3 - "$work/D/manifest.json" "$log1" "$log2" <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1]))
+status = {l["log_id"]: l for l in m["logs"]}
+failed = {f["log_id"]: f["error"] for f in m["failed_logs"]}
+want_failed = {"trunc_feather_log": ".feather", "missing_camera_log": "ring_side_left", "bad_map_log": "log_map_archive"}
+ok = all(status[g]["status"] == "ok" and status[g]["samples"] > 0 for g in sys.argv[2:])
+for log, needle in want_failed.items():
+    err = failed.get(log, "")
+    print(f"  {log}: {err}")
+    ok = ok and needle in err and "\n" not in err
+sys.exit(0 if ok else 1)
+PY
+
+echo "$pass passed, $failures failed"
+[[ $failures -eq 0 ]]

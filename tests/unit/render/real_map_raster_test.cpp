@@ -1,0 +1,88 @@
+// The map raster of the real sample log 7fab2350 (Pittsburgh) around its first pose.
+#include <gtest/gtest.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include <cstdlib>
+#include <string>
+
+#include "formats/image_io.h"
+#include "map/local_map.h"
+#include "render/map_rasterizer.h"
+#include "test_support.h"
+
+namespace tbv {
+namespace {
+
+// The first pose of the log (av2-log-format.md §2.8).
+const Eigen::Vector2d kFirstPose(5172.668216028519, 2419.102799750701);
+
+std::filesystem::path map_file(const std::filesystem::path& data) {
+  const auto dir = data / "av2_sensor" / testing::kSampleLogId / "map";
+  for (const auto& entry : std::filesystem::directory_iterator(dir)) {
+    const std::string name = entry.path().filename().string();
+    if (name.rfind("log_map_archive_", 0) == 0 && entry.path().extension() == ".json") return entry.path();
+  }
+  return {};
+}
+
+int count_colour(const cv::Mat& image, Rgb c) {
+  cv::Mat mask;
+  cv::inRange(image, cv::Scalar(c.r, c.g, c.b), cv::Scalar(c.r, c.g, c.b), mask);
+  return cv::countNonZero(mask);
+}
+
+struct RealRaster {
+  cv::Mat image;
+  RasterStats stats;
+};
+
+RealRaster render_real(const std::filesystem::path& data) {
+  const VectorMap map = VectorMap::load_file(map_file(data));
+  const BevCanvas canvas(kFirstPose);
+  RealRaster out;
+  out.image = MapRasterizer().render(LocalMap::build(map, kFirstPose), canvas, &out.stats);
+  return out;
+}
+
+TEST(RealMapRaster, FirstPoseOf7fab2350HasRoadPaintAndCrosswalks) {
+  TBV_REQUIRE_SAMPLE_DATA(data);
+  ASSERT_FALSE(map_file(data).empty());
+  const RealRaster raster = render_real(data);
+  const cv::Mat& image = raster.image;
+  ASSERT_EQ(image.size(), cv::Size(2001, 2001));
+  ASSERT_EQ(image.type(), CV_8UC3);
+  const double pixels = 2001.0 * 2001.0;
+  cv::Mat gray;
+  cv::cvtColor(image, gray, cv::COLOR_RGB2GRAY);
+  const double coverage = cv::countNonZero(gray) / pixels;
+  EXPECT_GT(coverage, 0.25) << "a Pittsburgh street scene is mostly road";
+  EXPECT_LT(coverage, 1.0);
+  EXPECT_GT(count_colour(image, bev_colour::kDrivableArea) / pixels, 0.01);
+  EXPECT_GT(count_colour(image, bev_colour::kLanePolygon) / pixels, 0.05);
+  EXPECT_GT(count_colour(image, bev_colour::kWhite), 1000);
+  EXPECT_GT(count_colour(image, bev_colour::kYellow), 1000);
+  EXPECT_GT(count_colour(image, bev_colour::kRed), 1000);
+  EXPECT_GT(raster.stats.lane_polygons, 5);
+  EXPECT_GT(raster.stats.drivable_areas, 0);
+  EXPECT_EQ(raster.stats.crosswalks_unfit, 0);
+  // The ego drives on a lane: the centre pixel is lane gray or paint, never background.
+  EXPECT_NE(image.at<cv::Vec3b>(1000, 1000), cv::Vec3b(0, 0, 0));
+}
+
+// Writes docs/images/map_raster_7fab2350.png (about 500 px) only when TBV_WRITE_DOC_IMAGES=1,
+// so normal test runs never write into the source tree.
+TEST(RealMapRaster, WritesTheDocumentationPreviewOnRequest) {
+  TBV_REQUIRE_SAMPLE_DATA(data);
+  const char* flag = std::getenv("TBV_WRITE_DOC_IMAGES");
+  if (flag == nullptr || std::string(flag) != "1") GTEST_SKIP() << "set TBV_WRITE_DOC_IMAGES=1 to write";
+  const RealRaster raster = render_real(data);
+  cv::Mat preview;
+  cv::resize(raster.image, preview, cv::Size(500, 500), 0, 0, cv::INTER_AREA);
+  const auto path = testing::source_dir() / "docs" / "images" / "map_raster_7fab2350.png";
+  image::write_png(path, preview, 9);
+  EXPECT_EQ(image::read_image(path).size(), cv::Size(500, 500));
+}
+
+}  // namespace
+}  // namespace tbv
