@@ -261,8 +261,10 @@ Perturbation add_bike_lane(const LocalMap& base, const PerturbOptions& options, 
     const std::int64_t bike_id = kFirstBikeLaneId + static_cast<std::int64_t>(i);
     extend_box(p.change_box, base.find_lane(path[i])->lane.polygon());
     if (options.bike_lane_style == BikeLaneStyle::SplitLane) {
-      const auto previous = i > 0 ? std::optional<std::int64_t>(bike_id - 1) : std::nullopt;
-      const auto next = i + 1 < path.size() ? std::optional<std::int64_t>(bike_id + 1) : std::nullopt;
+      // Assigned, not built with ?:, which makes g++ 12 warn (falsely) of an uninitialised optional.
+      std::optional<std::int64_t> previous, next;
+      if (i > 0) previous = bike_id - 1;
+      if (i + 1 < path.size()) next = bike_id + 1;
       split_lane(p.map, path[i], bike_id, previous, next, p);
     } else {
       overlay_bike_lane(p.map, path[i], bike_id, p);

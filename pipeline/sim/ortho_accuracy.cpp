@@ -1,0 +1,189 @@
+#include "sim/ortho_accuracy.h"
+
+#include <CLI/CLI.hpp>
+#include <oneapi/tbb/parallel_for.h>
+#include <opencv2/imgproc.hpp>
+#include <spdlog/spdlog.h>
+
+#include <cmath>
+
+#include "core/config.h"
+#include "core/error.h"
+#include "core/files.h"
+#include "core/logging.h"
+#include "core/stage_runner.h"
+#include "core/version.h"
+#include "formats/image_io.h"
+#include "log/ingest_shard.h"
+#include "sim/world_texture.h"
+
+namespace tbv {
+namespace fs = std::filesystem;
+using nlohmann::json;
+using sim::Rgb;
+using sim::WorldTexture;
+
+namespace {
+
+WorldTexture load_truth_texture(const fs::path& truth_dir) {
+  const fs::path path = truth_dir / "truth.json";
+  try {
+    const json truth = json::parse(read_file(path));
+    return WorldTexture::from_json(truth.at("world_texture"));
+  } catch (const json::exception& e) {
+    fail(path.string(), "not a simulator truth file: {}", e.what());
+  }
+}
+
+/// The world texture on the canvas, box-filtered over one pixel's footprint.
+cv::Mat truth_image(const WorldTexture& texture, const BevCanvas& canvas) {
+  const int n = canvas.size_px();
+  cv::Mat image(n, n, CV_8UC3);
+  oneapi::tbb::parallel_for(0, n, [&](int row) {
+    auto* out = image.ptr<cv::Vec3b>(row);
+    for (int col = 0; col < n; ++col) {
+      const Eigen::Vector2d city = canvas.pixel_centre_to_city(col, row);
+      const Rgb c = texture.color_at(city.x(), city.y(), canvas.resolution());
+      for (int k = 0; k < 3; ++k) out[col][k] = cv::saturate_cast<std::uint8_t>(std::lround(c[k]));
+    }
+  });
+  return image;
+}
+
+double psnr_over(const cv::Mat& a, const cv::Mat& b, const cv::Mat& mask) {
+  double sum = 0;
+  std::size_t count = 0;
+  for (int row = 0; row < a.rows; ++row) {
+    const auto* pa = a.ptr<cv::Vec3b>(row);
+    const auto* pb = b.ptr<cv::Vec3b>(row);
+    const auto* pm = mask.ptr<std::uint8_t>(row);
+    for (int col = 0; col < a.cols; ++col) {
+      if (!pm[col]) continue;
+      for (int k = 0; k < 3; ++k) {
+        const double d = static_cast<double>(pa[col][k]) - pb[col][k];
+        sum += d * d;
+      }
+      count += 3;
+    }
+  }
+  if (count == 0) return 0;
+  const double mse = sum / static_cast<double>(count);
+  return mse <= 0 ? 99.0 : 10.0 * std::log10(255.0 * 255.0 / mse);
+}
+
+/// Luminance as float with unobserved pixels set to the observed mean (so the mask edge does
+/// not dominate the correlation), cropped to an even size.
+cv::Mat luminance_for_correlation(const cv::Mat& rgb, const cv::Mat& mask, int size) {
+  cv::Mat gray;
+  cv::cvtColor(rgb, gray, cv::COLOR_RGB2GRAY);
+  gray.convertTo(gray, CV_32F);
+  const double mean = cv::mean(gray, mask)[0];
+  gray.setTo(mean, mask == 0);
+  return gray(cv::Rect(0, 0, size, size)).clone();
+}
+
+}  // namespace
+
+std::vector<FrameAccuracy> measure_ortho_accuracy(const fs::path& out_root, const fs::path& truth_dir,
+                                                  const std::string& log_id, const BevCanvasSpec& spec,
+                                                  const AccuracyOptions& options) {
+  const IngestShard shard = load_ingest_shard(out_root / log_id / "ingest");
+  const WorldTexture texture = load_truth_texture(truth_dir);
+  std::vector<FrameAccuracy> results;
+  for (const ShardFrame& frame : shard.frames) {
+    const std::string ts = std::to_string(frame.timestamp_ns);
+    const fs::path ortho = out_root / log_id / "ortho";
+    const cv::Mat sensor = image::read_image(ortho / (ts + ".sensor.jpg"));
+    const cv::Mat valid = image::read_image(ortho / (ts + ".valid.png"));
+    const BevCanvas canvas(Eigen::Vector2d(frame.city_SE3_ego.tx, frame.city_SE3_ego.ty), spec);
+    TBV_CHECK(sensor.rows == canvas.size_px() && valid.rows == canvas.size_px(), (ortho / ts).string(),
+              "orthoimage is {} px, the canvas {} px", sensor.rows, canvas.size_px());
+    const cv::Mat truth = truth_image(texture, canvas);
+    cv::Mat valid_gray = valid;
+    if (valid_gray.channels() != 1) cv::cvtColor(valid, valid_gray, cv::COLOR_RGB2GRAY);
+    const cv::Mat observed = valid_gray == 255;
+    FrameAccuracy acc;
+    acc.timestamp_ns = frame.timestamp_ns;
+    const double total = static_cast<double>(canvas.size_px()) * canvas.size_px();
+    acc.coverage = cv::countNonZero(observed) / total;
+    acc.filled = cv::countNonZero(valid_gray == 128) / total;
+    acc.psnr_db = psnr_over(sensor, truth, observed);
+    const int size = canvas.size_px() / 2 * 2;
+    cv::Mat window;
+    cv::createHanningWindow(window, cv::Size(size, size), CV_32F);
+    const cv::Point2d shift = cv::phaseCorrelate(luminance_for_correlation(truth, observed, size),
+                                                 luminance_for_correlation(sensor, observed, size), window);
+    acc.offset_x_px = shift.x;
+    acc.offset_y_px = shift.y;
+    acc.offset_px = std::hypot(shift.x, shift.y);
+    acc.after_warmup = static_cast<int>(results.size()) >= options.warmup_frames;
+    results.push_back(acc);
+    spdlog::info("{} frame {}: coverage {:.1f} %, PSNR {:.2f} dB, offset {:.3f} px", log_id, ts, 100 * acc.coverage,
+                 acc.psnr_db, acc.offset_px);
+  }
+  return results;
+}
+
+json accuracy_to_json(const std::string& log_id, const std::vector<FrameAccuracy>& frames,
+                      const AccuracyOptions& options) {
+  json out = {{"log_id", log_id}, {"warmup_frames", options.warmup_frames}, {"frames", json::array()}};
+  auto mean_of = [&](bool only_after_warmup) {
+    double coverage = 0, psnr = 0, offset = 0;
+    int n = 0;
+    for (const auto& f : frames) {
+      if (only_after_warmup && !f.after_warmup) continue;
+      coverage += f.coverage;
+      psnr += f.psnr_db;
+      offset += f.offset_px;
+      ++n;
+    }
+    if (n == 0) return json(nullptr);
+    return json{{"frames", n}, {"coverage", coverage / n}, {"psnr_db", psnr / n}, {"offset_px", offset / n}};
+  };
+  for (const auto& f : frames)
+    out["frames"].push_back({{"timestamp_ns", f.timestamp_ns}, {"coverage", f.coverage}, {"filled", f.filled},
+                             {"psnr_db", f.psnr_db}, {"offset_px", f.offset_px}, {"offset_x_px", f.offset_x_px},
+                             {"offset_y_px", f.offset_y_px}, {"after_warmup", f.after_warmup}});
+  out["mean"] = mean_of(false);
+  out["mean_after_warmup"] = mean_of(true);
+  return out;
+}
+
+int run_accuracy_main(int argc, char** argv) {
+  CLI::App app("Measures the orthoimages of a simulated log against the simulator's ground truth and prints one "
+               "JSON object: per-frame coverage (observed share of the canvas), PSNR over observed pixels "
+               "(psnr_db) and registration offset (offset_px, phase correlation), with their means.",
+               "tbv-accuracy");
+  std::string out_root, truth_dir, log_dir, config_path, write_path;
+  AccuracyOptions options;
+  app.add_option("--out", out_root, "Output root of the pipeline run (OUT/<log_id>/ortho, ingest)")->required();
+  app.add_option("--truth", truth_dir, "The log's ground-truth folder LOGS_ROOT/<log_id>.truth")->required();
+  app.add_option("--config", config_path, "Config the run used (bev section; default configs/default.yaml)");
+  app.add_option("--warmup-frames", options.warmup_frames, "Frames excluded from mean_after_warmup");
+  app.add_option("--write", write_path, "Also write the JSON to this file (atomically)");
+  app.add_option("log", log_dir, "The raw log folder (its name is the log id)")->required();
+  app.set_version_flag("--version", std::string(kToolVersion));
+  try {
+    app.parse(argc, argv);
+  } catch (const CLI::ParseError& e) {
+    return app.exit(e) == 0 ? 0 : 2;
+  }
+  init_logging("tbv-accuracy", Verbosity::Quiet);
+  try {
+    const Config config = Config::load_file(config_path.empty() ? default_config_path() : fs::path(config_path));
+    fs::path dir = log_dir;
+    if (dir.filename().empty()) dir = dir.parent_path();
+    const std::string log_id = dir.filename().string();
+    const auto frames =
+        measure_ortho_accuracy(out_root, truth_dir, log_id, BevCanvasSpec::from_config(config), options);
+    const json result = accuracy_to_json(log_id, frames, options);
+    std::printf("%s\n", result.dump(2).c_str());
+    if (!write_path.empty()) write_file_atomic(write_path, result.dump(2) + "\n");
+    return 0;
+  } catch (const std::exception& e) {
+    std::fprintf(stderr, "tbv-accuracy: error: %s\n", e.what());
+    return 1;
+  }
+}
+
+}  // namespace tbv

@@ -1,0 +1,45 @@
+#pragma once
+// Geometric accuracy of the orthoimagery, measured against the simulator's ground truth: for
+// every frame the orthoimage (OUT/<id>/ortho/<ts>.sensor.jpg + valid.png) is compared with the
+// world texture resampled on the same BevCanvas:
+//   coverage   fraction of the canvas observed (valid == 255)
+//   psnr_db    PSNR over observed pixels (RGB, peak 255)
+//   offset_px  length of the sub-pixel shift that best aligns output and truth (phase
+//              correlation of the luminance, unobserved pixels set to the mean)
+// It lives beside the simulator because it needs the truth; no production stage links it.
+#include <nlohmann/json.hpp>
+
+#include <filesystem>
+
+#include "render/bev_canvas.h"
+
+namespace tbv {
+
+struct FrameAccuracy {
+  std::int64_t timestamp_ns = 0;
+  double coverage = 0;       // observed pixels / all pixels
+  double filled = 0;         // hole-filled pixels / all pixels
+  double psnr_db = 0;        // over observed pixels; 0 when none
+  double offset_px = 0;      // |(dx, dy)|
+  double offset_x_px = 0, offset_y_px = 0;
+  bool after_warmup = false;  // the ring buffer held 10 casts by this frame
+};
+
+struct AccuracyOptions {
+  int warmup_frames = 2;  // frames counted as warm-up in the means marked "after_warmup"
+};
+
+/// Measures every frame of a log. `out_root`/<log_id>/{ingest,ortho} must exist; `truth_dir`
+/// is LOGS_ROOT/<log_id>.truth (its truth.json holds the world texture).
+std::vector<FrameAccuracy> measure_ortho_accuracy(const std::filesystem::path& out_root,
+                                                  const std::filesystem::path& truth_dir,
+                                                  const std::string& log_id, const BevCanvasSpec& canvas,
+                                                  const AccuracyOptions& options = {});
+
+/// {"log_id", "frames": [...], "mean": {...}, "mean_after_warmup": {...}}.
+nlohmann::json accuracy_to_json(const std::string& log_id, const std::vector<FrameAccuracy>& frames,
+                                const AccuracyOptions& options);
+
+int run_accuracy_main(int argc, char** argv);
+
+}  // namespace tbv

@@ -1,0 +1,173 @@
+#include "sim/sim_scene.h"
+
+#include <cmath>
+#include <cstring>
+#include <limits>
+
+#include "core/error.h"
+
+namespace tbv::sim {
+
+namespace {
+
+void check_device(RTCDevice device, const char* what) {
+  const RTCError err = rtcGetDeviceError(device);
+  TBV_CHECK(err == RTC_ERROR_NONE, "embree", "{} failed (error {})", what, static_cast<int>(err));
+}
+
+Eigen::Vector3d grid_centre(const HeightGrid& g) {
+  double zsum = 0;
+  std::size_t n = 0;
+  for (std::size_t i = 0; i < g.z.size(); i += 97)
+    if (std::isfinite(g.z[i])) { zsum += g.z[i]; ++n; }
+  return {std::round(g.x0 + g.cols * g.res / 2), std::round(g.y0 + g.rows * g.res / 2),
+          n ? std::round(zsum / static_cast<double>(n)) : 0.0};
+}
+
+}  // namespace
+
+SimScene::SimScene(const HeightGrid& ground, std::vector<SimBox> boxes) : boxes_(std::move(boxes)) {
+  TBV_CHECK(ground.rows >= 2 && ground.cols >= 2, "sim scene", "ground grid is empty");
+  origin_ = grid_centre(ground);
+  device_ = rtcNewDevice(nullptr);
+  TBV_CHECK(device_ != nullptr, "embree", "rtcNewDevice failed");
+  scene_ = rtcNewScene(device_);
+
+  // Ground: vertices at grid nodes, two triangles per cell whose four corners are known.
+  RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+  const std::size_t nv = ground.rows * ground.cols;
+  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                       3 * sizeof(float), nv));
+  for (std::size_t r = 0; r < ground.rows; ++r)
+    for (std::size_t c = 0; c < ground.cols; ++c) {
+      const Eigen::Vector2d q = ground.vertex_xy(r, c);
+      const float z = ground.at(r, c);
+      float* p = v + 3 * (r * ground.cols + c);
+      p[0] = static_cast<float>(q.x() - origin_.x());
+      p[1] = static_cast<float>(q.y() - origin_.y());
+      p[2] = std::isfinite(z) ? static_cast<float>(z - origin_.z()) : 0.0f;
+    }
+  std::vector<unsigned> idx;
+  idx.reserve((ground.rows - 1) * (ground.cols - 1) * 6);
+  for (std::size_t r = 0; r + 1 < ground.rows; ++r)
+    for (std::size_t c = 0; c + 1 < ground.cols; ++c) {
+      if (!std::isfinite(ground.at(r, c)) || !std::isfinite(ground.at(r, c + 1)) ||
+          !std::isfinite(ground.at(r + 1, c)) || !std::isfinite(ground.at(r + 1, c + 1)))
+        continue;
+      const auto a = static_cast<unsigned>(r * ground.cols + c), b = a + 1;
+      const auto d = static_cast<unsigned>((r + 1) * ground.cols + c), e = d + 1;
+      idx.insert(idx.end(), {a, b, e, a, e, d});
+    }
+  ground_triangles_ = idx.size() / 3;
+  TBV_CHECK(ground_triangles_ > 0, "sim scene", "ground grid has no complete cell");
+  auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                           3 * sizeof(unsigned), ground_triangles_));
+  std::memcpy(ib, idx.data(), idx.size() * sizeof(unsigned));
+  rtcCommitGeometry(geom);
+  ground_geom_ = rtcAttachGeometry(scene_, geom);
+  rtcReleaseGeometry(geom);
+
+  if (!boxes_.empty()) {
+    RTCGeometry bg = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
+    auto* bv = static_cast<float*>(rtcSetNewGeometryBuffer(bg, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
+                                                          3 * sizeof(float), 8 * boxes_.size()));
+    auto* bi = static_cast<unsigned*>(rtcSetNewGeometryBuffer(bg, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                             3 * sizeof(unsigned), 12 * boxes_.size()));
+    // Corner k: bit 0 -> x max, bit 1 -> y max, bit 2 -> z max. 12 triangles, 2 per face.
+    static const unsigned faces[12][3] = {{0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
+                                          {2, 6, 7}, {2, 7, 3}, {0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}};
+    for (std::size_t b = 0; b < boxes_.size(); ++b) {
+      for (unsigned k = 0; k < 8; ++k) {
+        const Eigen::Vector3d corner((k & 1) ? boxes_[b].max_corner.x() : boxes_[b].min_corner.x(),
+                                     (k & 2) ? boxes_[b].max_corner.y() : boxes_[b].min_corner.y(),
+                                     (k & 4) ? boxes_[b].max_corner.z() : boxes_[b].min_corner.z());
+        for (int a = 0; a < 3; ++a) bv[3 * (8 * b + k) + a] = static_cast<float>(corner[a] - origin_[a]);
+      }
+      for (int f = 0; f < 12; ++f)
+        for (int a = 0; a < 3; ++a) bi[3 * (12 * b + f) + a] = static_cast<unsigned>(8 * b) + faces[f][a];
+    }
+    rtcCommitGeometry(bg);
+    box_geom_ = rtcAttachGeometry(scene_, bg);
+    rtcReleaseGeometry(bg);
+  }
+  rtcCommitScene(scene_);
+  check_device(device_, "scene build");
+}
+
+SimScene::~SimScene() {
+  if (scene_) rtcReleaseScene(scene_);
+  if (device_) rtcReleaseDevice(device_);
+}
+
+RayHit SimScene::make_hit(bool hit, float t, float ngx, float ngy, float ngz, unsigned geom, unsigned prim,
+                          const Eigen::Vector3d& origin, const Eigen::Vector3d& dir) const {
+  RayHit h;
+  if (!hit) return h;
+  h.hit = true;
+  h.t = t;
+  h.point = origin + dir * static_cast<double>(t);
+  Eigen::Vector3d n(ngx, ngy, ngz);
+  n.normalize();
+  if (n.dot(dir) > 0) n = -n;
+  h.normal = n;
+  h.box = geom == box_geom_ ? static_cast<int>(prim / 12) : -1;
+  return h;
+}
+
+RayHit SimScene::cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_far, double t_near) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  RTCRayHit rh;
+  const Eigen::Vector3d o = origin - origin_;
+  rh.ray.org_x = static_cast<float>(o.x());
+  rh.ray.org_y = static_cast<float>(o.y());
+  rh.ray.org_z = static_cast<float>(o.z());
+  rh.ray.dir_x = static_cast<float>(dir.x());
+  rh.ray.dir_y = static_cast<float>(dir.y());
+  rh.ray.dir_z = static_cast<float>(dir.z());
+  rh.ray.tnear = static_cast<float>(t_near);
+  rh.ray.tfar = static_cast<float>(t_far);
+  rh.ray.time = 0;
+  rh.ray.mask = 0xFFFFFFFFu;
+  rh.ray.id = 0;
+  rh.ray.flags = 0;
+  rh.hit.geomID = RTC_INVALID_GEOMETRY_ID;
+  rh.hit.instID[0] = RTC_INVALID_GEOMETRY_ID;
+  rtcIntersect1(scene_, &ctx, &rh);
+  return make_hit(rh.hit.geomID != RTC_INVALID_GEOMETRY_ID, rh.ray.tfar, rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z,
+                  rh.hit.geomID, rh.hit.primID, origin, dir);
+}
+
+void SimScene::cast16(const Eigen::Vector3d& origin, const Eigen::Vector3d* dirs, const bool* valid, double t_far,
+                      RayHit* hits) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  alignas(64) RTCRayHit16 rh;
+  alignas(64) int mask[16];
+  const Eigen::Vector3d o = origin - origin_;
+  for (int i = 0; i < 16; ++i) {
+    mask[i] = valid[i] ? -1 : 0;
+    rh.ray.org_x[i] = static_cast<float>(o.x());
+    rh.ray.org_y[i] = static_cast<float>(o.y());
+    rh.ray.org_z[i] = static_cast<float>(o.z());
+    rh.ray.dir_x[i] = static_cast<float>(dirs[i].x());
+    rh.ray.dir_y[i] = static_cast<float>(dirs[i].y());
+    rh.ray.dir_z[i] = static_cast<float>(dirs[i].z());
+    rh.ray.tnear[i] = 0.0f;
+    rh.ray.tfar[i] = static_cast<float>(t_far);
+    rh.ray.time[i] = 0.0f;
+    rh.ray.mask[i] = 0xFFFFFFFFu;
+    rh.ray.id[i] = static_cast<unsigned>(i);
+    rh.ray.flags[i] = 0;
+    rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+  }
+  rtcIntersect16(mask, scene_, &ctx, &rh);
+  for (int i = 0; i < 16; ++i)
+    hits[i] = valid[i] ? make_hit(rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID, rh.ray.tfar[i], rh.hit.Ng_x[i],
+                                  rh.hit.Ng_y[i], rh.hit.Ng_z[i], rh.hit.geomID[i], rh.hit.primID[i], origin, dirs[i])
+                       : RayHit{};
+}
+
+}  // namespace tbv::sim

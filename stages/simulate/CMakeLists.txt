@@ -1,0 +1,1 @@
+tbv_add_stage(simulate LIBS tbv_sim)

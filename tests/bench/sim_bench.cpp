@@ -1,0 +1,99 @@
+// Simulation cost per camera image (render only, no JPEG) in the procedural town.
+//
+// BM_RingDriveCached: what tbv-simulate does. The ego drives east at 10 m/s; every iteration
+// is one 20 Hz timestamp rendering all 7 ring cameras into one shared texture cache (reset
+// every 120 frames = 60 m, outside the timing). Counters: wall ms per front-centre image
+// (1550x2048) and per side image (1024x775), averaged over iterations.
+// BM_RenderFrontCenterAnalytic / BM_RenderSideLeftAnalytic: the per-pixel analytic texture
+// (the old path) for comparison.
+#include <benchmark/benchmark.h>
+
+#include <chrono>
+#include <memory>
+
+#include "sim/camera_simulator.h"
+#include "sim/ground_surface.h"
+#include "sim/procedural_town.h"
+#include "sim/sensor_rig.h"
+#include "sim/sim_scene.h"
+#include "sim/texture_cache.h"
+#include "sim/world_texture.h"
+
+namespace {
+
+struct World {
+  tbv::sim::Town town = tbv::sim::build_procedural_town({}, 1);
+  tbv::sim::AnalyticGround ground{town.ground};
+  tbv::sim::HeightGrid grid = tbv::sim::sample_analytic(ground, 1000, 2000, 1000, 2080, 1340, 2320);
+  tbv::sim::SimScene scene{grid, town.boxes};
+  tbv::sim::WorldTexture texture = [this] {
+    std::vector<tbv::Polyline2> rings;
+    for (const auto& d : town.map.drivable_areas) rings.push_back(tbv::to_xy(d.boundary));
+    return tbv::sim::WorldTexture({}, rings, tbv::sim::paint_from_map(town.map, {}));
+  }();
+  tbv::sim::SensorRig rig = tbv::sim::procedural_rig();
+
+  /// Ego on the west arm's eastbound inner lane, `frame` 20 Hz steps at 10 m/s from x = 1120.
+  tbv::SE3 pose(int frame) const {
+    const double x = 1120.0 + 0.5 * frame, y = 2198.25;
+    return tbv::SE3(Eigen::Matrix3d::Identity(), Eigen::Vector3d(x, y, ground.height(x, y) + 0.33));
+  }
+};
+
+World& world() {
+  static World w;
+  return w;
+}
+
+constexpr int kFramesPerDrive = 120;
+
+void BM_RingDriveCached(benchmark::State& state) {
+  World& w = world();
+  std::unique_ptr<tbv::sim::TextureCache> cache;
+  double front_ms = 0, side_ms = 0;
+  std::size_t peak = 0;
+  int frame = 0;
+  for (auto _ : state) {
+    if (frame % kFramesPerDrive == 0) {
+      state.PauseTiming();
+      cache = std::make_unique<tbv::sim::TextureCache>(w.texture);
+      state.ResumeTiming();
+    }
+    const tbv::SE3 pose = w.pose(frame % kFramesPerDrive);
+    for (const auto& cam : w.rig.cameras) {
+      const auto t0 = std::chrono::steady_clock::now();
+      auto img = tbv::sim::render_camera(w.scene, *cache, cam, pose, {}, static_cast<std::uint64_t>(frame));
+      benchmark::DoNotOptimize(img.data);
+      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      (cam.name == "ring_front_center" ? front_ms : side_ms) += ms;
+    }
+    peak = std::max(peak, cache->bytes());
+    ++frame;
+  }
+  const double n = static_cast<double>(state.iterations());
+  state.counters["front_ms"] = front_ms / n;
+  state.counters["side_ms"] = side_ms / (6 * n);
+  state.counters["avg_ms"] = (front_ms + side_ms) / (7 * n);
+  state.counters["cache_MB"] = static_cast<double>(peak) / (1 << 20);
+}
+
+void render_analytic(benchmark::State& state, const char* camera) {
+  World& w = world();
+  const auto* cam = w.rig.find_camera(camera);
+  int frame = 0;
+  for (auto _ : state) {
+    auto img = tbv::sim::render_camera(w.scene, w.texture, *cam, w.pose(frame++ % kFramesPerDrive), {}, 1);
+    benchmark::DoNotOptimize(img.data);
+  }
+  state.counters["ms_per_image"] = benchmark::Counter(1e-3 * static_cast<double>(state.iterations()),
+                                                      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+}
+
+void BM_RenderFrontCenterAnalytic(benchmark::State& s) { render_analytic(s, "ring_front_center"); }
+void BM_RenderSideLeftAnalytic(benchmark::State& s) { render_analytic(s, "ring_side_left"); }
+// 240 timestamps = two full drives, so cold and warm tiles are both counted.
+BENCHMARK(BM_RingDriveCached)->Unit(benchmark::kMillisecond)->Iterations(2 * kFramesPerDrive)->UseRealTime();
+BENCHMARK(BM_RenderFrontCenterAnalytic)->Unit(benchmark::kMillisecond)->UseRealTime();
+BENCHMARK(BM_RenderSideLeftAnalytic)->Unit(benchmark::kMillisecond)->UseRealTime();
+
+}  // namespace

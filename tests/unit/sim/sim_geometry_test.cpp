@@ -1,0 +1,148 @@
+// Geometry of the simulator: camera model, ray casting on the true surface, LiDAR ranges.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "sim/camera_simulator.h"
+#include "sim/ground_surface.h"
+#include "sim/lidar_simulator.h"
+#include "sim/procedural_town.h"
+#include "sim/sensor_rig.h"
+#include "sim/sim_scene.h"
+#include "sim/world_texture.h"
+
+namespace tbv::sim {
+namespace {
+
+HeightGrid flat_grid(double z, double x0, double y0, std::size_t n) {
+  HeightGrid g;
+  g.x0 = x0;
+  g.y0 = y0;
+  g.res = 0.3;
+  g.rows = g.cols = n;
+  g.z.assign(n * n, static_cast<float>(z));
+  return g;
+}
+
+SE3 level_pose(double x, double y, double z, double yaw) {
+  return SE3(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix(), Eigen::Vector3d(x, y, z));
+}
+
+CameraRenderOptions clean_render() {
+  CameraRenderOptions o;
+  o.noise_sigma = 0;
+  o.gain_jitter = 0;
+  o.draw_body = false;
+  o.haze_distance_m = 1e12;
+  o.sky_horizon = o.sky_zenith = Rgb(0, 0, 0);  // only the painted square is bright
+  return o;
+}
+
+TEST(SimCamera, PaintedSquareCentroidLandsOnItsPinholeProjection) {
+  // Flat ground at z = 40, a 0.3 m white square 9 m ahead and 1.2 m left of the ego.
+  const SimScene scene(flat_grid(40.0, 1150, 2150, 400), {});
+  const SE3 pose = level_pose(1200.0, 2200.0, 40.33, 0.3);
+  const Eigen::Vector3d centre_city = pose * Eigen::Vector3d(11.0, 1.2, -0.33);
+  PaintSet paint;
+  const double h = 0.15;
+  paint.polygons.push_back({{centre_city.head<2>() + Eigen::Vector2d(-h, -h), centre_city.head<2>() + Eigen::Vector2d(h, -h),
+                             centre_city.head<2>() + Eigen::Vector2d(h, h), centre_city.head<2>() + Eigen::Vector2d(-h, h)},
+                            Rgb(255, 255, 255), "test"});
+  TextureParams tp;
+  tp.noise_amplitude = 0;
+  tp.asphalt = tp.grass = tp.sidewalk = tp.kerb = Rgb(0, 0, 0);
+  const WorldTexture tex(tp, {}, paint);
+  const SensorRig rig = procedural_rig();
+  const SimCamera& cam = *rig.find_camera("ring_front_center");
+  const cv::Mat img = render_camera(scene, tex, cam, pose, clean_render(), 0);
+  // Intensity-weighted centroid of the bright pixels (pixel centres at u + 0.5).
+  double su = 0, sv = 0, sw = 0;
+  for (int v = 0; v < img.rows; ++v)
+    for (int u = 0; u < img.cols; ++u) {
+      const double w = img.at<cv::Vec3b>(v, u)[0];
+      if (w < 20) continue;
+      su += w * (u + 0.5);
+      sv += w * (v + 0.5);
+      sw += w;
+    }
+  ASSERT_GT(sw, 255.0 * 20);
+  double u_exp = 0, v_exp = 0;
+  ASSERT_TRUE(cam.project_ego(pose.inverse() * centre_city, u_exp, v_exp));
+  EXPECT_NEAR(su / sw, u_exp, 0.35);
+  EXPECT_NEAR(sv / sw, v_exp, 0.35);
+  // The principal point is not the image centre: a pipeline using W/2, H/2 would be off.
+  EXPECT_GT(std::abs(cam.cx - cam.width / 2.0) + std::abs(cam.cy - cam.height / 2.0), 5.0);
+}
+
+TEST(SimScene, RayHitsLieOnTheAnalyticSurface) {
+  const Town town = build_procedural_town(TownParams{}, 7);
+  const AnalyticGround ground(town.ground);
+  const HeightGrid grid = sample_analytic(ground, 1100.0, 2100.0, 1140, 2140, 1260, 2260);
+  const SimScene scene(grid, {});
+  double worst = 0;
+  int hits = 0;
+  for (int i = 0; i < 400; ++i) {
+    const double x = 1160 + (i % 20) * 4.1, y = 2160 + (i / 20) * 3.9;
+    const Eigen::Vector3d origin(x, y, ground.height(x, y) + 1.6);
+    const double az = i * 0.7, el = -0.1 - 0.04 * (i % 17);
+    const Eigen::Vector3d dir(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+    const RayHit h = scene.cast(origin, dir, 200.0);
+    if (!h.hit) continue;
+    ++hits;
+    worst = std::max(worst, std::abs(h.point.z() - ground.height(h.point.x(), h.point.y())));
+    EXPECT_GT(h.normal.z(), 0.98);
+  }
+  EXPECT_GT(hits, 350);
+  EXPECT_LT(worst, 1e-3);
+}
+
+TEST(SimLidar, FlatGroundRangesMatchTheBeamGeometry) {
+  const SimScene scene(flat_grid(40.0, 1000, 2000, 1400), {});  // 420 m square
+  SensorRig rig = procedural_rig();
+  rig.lidars.resize(1);  // up_lidar: at (1.35, 0, 1.64) in the ego frame, level
+  const SE3 pose = level_pose(1210.0, 2210.0, 40.33, 0.0);
+  LidarOptions o;
+  o.azimuth_step_deg = 10.0;
+  TextureParams tp;
+  const WorldTexture tex(tp, {}, {});
+  const auto pts = simulate_sweep(scene, tex, rig, pose, o, 1);
+  const double sensor_h = 0.33 + 1.64;
+  int expected_beams = 0;
+  for (double el : rig.lidars[0].elevations_deg)
+    if (el < 0 && sensor_h / std::tan(-el * M_PI / 180) / std::cos(el * M_PI / 180) <= o.max_range_m) ++expected_beams;
+  ASSERT_EQ(pts.size(), static_cast<std::size_t>(36 * expected_beams));
+  for (const auto& p : pts) {
+    EXPECT_NEAR(p.z, -0.33, 1e-3);
+    const double el = rig.lidars[0].elevations_deg[p.laser_number] * M_PI / 180;
+    const double horizontal = std::hypot(p.x - 1.35, p.y);
+    EXPECT_NEAR(horizontal, sensor_h / std::tan(-el), 2e-3 * horizontal + 1e-3);
+  }
+}
+
+TEST(SimRig, TbvSizesRowsAndTimingPhases) {
+  const SensorRig rig = procedural_rig();
+  ASSERT_EQ(rig.cameras.size(), 7u);
+  for (const auto& c : rig.cameras) {
+    if (c.name == "ring_front_center") {
+      EXPECT_EQ(c.width, 1550);
+      EXPECT_EQ(c.height, 2048);
+    } else {
+      EXPECT_EQ(c.width, 1024);
+      EXPECT_EQ(c.height, 775);
+      EXPECT_NEAR(c.fx, 842.0, 3.0);
+    }
+    // Optical axis yaw: the third rotation column.
+    const Eigen::Vector3d d = c.ego_SE3_cam.rotation().col(2);
+    const double yaw = std::atan2(d.y(), d.x()) * 180 / M_PI;
+    if (c.name == "ring_side_left") { EXPECT_NEAR(yaw, 99.2, 0.01); }
+    if (c.name == "ring_rear_right") { EXPECT_NEAR(yaw, -152.8, 0.01); }
+  }
+  const auto s = make_schedule(315966000000000000, 1.0, rig, 20.0, 10.0, 5);
+  EXPECT_EQ(s.lidar.size(), 10u);
+  for (auto ts : s.lidar) EXPECT_EQ(ts % 1000, 0);
+  EXPECT_EQ(s.cameras.at("ring_front_center").size(), 20u);
+  EXPECT_EQ(s.all.size(), 10u + 7u * 20u);
+}
+
+}  // namespace
+}  // namespace tbv::sim
