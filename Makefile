@@ -10,6 +10,8 @@ JOBS ?= $(shell nproc)
 CTEST_JOBS ?= $(JOBS)
 BIN := $(BUILD)/bin
 
+DEMO_OUT ?= demo-out
+
 .PHONY: all deps build test asan fuzz bench demo format tidy clean help
 .DEFAULT_GOAL := help
 
@@ -40,6 +42,9 @@ fuzz: deps
 	  name=$${f##*/fuzz_}; echo "== $$name (60 s)"; \
 	  $$f -max_total_time=$${FUZZ_SECONDS:-60} -print_final_stats=1 tests/fuzz/corpus/$$name || exit 1; \
 	done
+
+demo: build
+	@BUILD=$(BUILD) scripts/demo.sh $(DEMO_OUT)
 
 bench: build
 	@for b in $(BIN)/tbv_bench_*; do echo "== $$b"; $$b --benchmark_repetitions=5 --benchmark_report_aggregates_only=true || exit 1; done
@@ -114,3 +119,8 @@ shards: corpus-check | corpus-binaries
 
 corpus: $(FINAL_STAMPS)
 	@$(MAKE) --no-print-directory shards LOGS="$(LOGS)" LOG="$(LOG)" OUT="$(OUT)" CONFIG="$(CONFIG)"
+
+# A longer kill -9 / resume test than `make test` runs (20 kill points).
+.PHONY: stress
+stress: build
+	KILLS=$${KILLS:-20} bash tests/e2e/corpus_test.sh $(BUILD)

@@ -28,6 +28,11 @@ make --no-print-directory corpus BUILD="$build" SKIP_BUILD=1 LOGS="$out/logs" OU
 status=$?
 set -e
 
+echo "== accuracy of the orthoimages against the simulator's ground truth"
+proc_id=$(cat "$out/procedural_log_id.txt")
+"$bin/tbv-accuracy" --config "$config" --out "$out/corpus" --truth "$out/logs/$proc_id.truth" \
+  --write "$out/corpus/accuracy.json" "$out/logs/$proc_id" > /dev/null || true
+
 echo "== report"
 "$bin/tbv-report" --out "$out/corpus"
 echo

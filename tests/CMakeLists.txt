@@ -42,6 +42,9 @@ endif()
 if(TARGET tbv_perturb)
   tbv_add_unit_tests(perturb LIBS tbv_perturb)
 endif()
+if(TARGET tbv_egoview)
+  tbv_add_unit_tests(egoview LIBS tbv_egoview)
+endif()
 if(TARGET tbv_labels)
   tbv_add_unit_tests(labels LIBS tbv_labels)
   if(TARGET tbv-score)
@@ -53,6 +56,12 @@ if(TARGET tbv_sim)
 endif()
 if(TARGET tbv_ortho)
   tbv_add_unit_tests(ortho LIBS tbv_ortho)
+  # OrthoStageEndToEnd runs the simulator and the stages.
+  foreach(exe tbv-simulate tbv-ingest tbv-groundmesh tbv-ortho)
+    if(TARGET ${exe})
+      add_dependencies(tbv_ortho_tests ${exe})
+    endif()
+  endforeach()
 endif()
 
 # Fuzz seed corpora are replayed as regression tests (every file, through the same entry point).
@@ -69,3 +78,15 @@ endif()
 # skips (77) when Slurm cannot be installed (not root).
 add_test(NAME slurm_array_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_array_test.sh)
 set_tests_properties(slurm_array_test PROPERTIES LABELS slurm TIMEOUT 180 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
+
+# The demo corpus through a real Slurm job array must equal the `make corpus` result byte for byte.
+add_test(NAME slurm_corpus_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/slurm/slurm_corpus_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(slurm_corpus_test PROPERTIES LABELS slurm TIMEOUT 1200 RUN_SERIAL TRUE SKIP_RETURN_CODE 77)
+
+# Corpus regeneration through the Makefile: resume after kill -9, -j1 = -j2, staleness, bad logs.
+add_test(NAME corpus_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/corpus_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(corpus_test PROPERTIES LABELS e2e TIMEOUT 2400 RUN_SERIAL TRUE)
+
+# Orthoimage accuracy against simulated ground truth (offset, coverage, PSNR floors).
+add_test(NAME accuracy_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/accuracy_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(accuracy_test PROPERTIES LABELS e2e TIMEOUT 2400 RUN_SERIAL TRUE)

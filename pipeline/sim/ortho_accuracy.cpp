@@ -15,6 +15,7 @@
 #include "core/version.h"
 #include "formats/image_io.h"
 #include "log/ingest_shard.h"
+#include "map/ground_raster.h"
 #include "sim/world_texture.h"
 
 namespace tbv {
@@ -85,10 +86,13 @@ cv::Mat luminance_for_correlation(const cv::Mat& rgb, const cv::Mat& mask, int s
 }  // namespace
 
 std::vector<FrameAccuracy> measure_ortho_accuracy(const fs::path& out_root, const fs::path& truth_dir,
-                                                  const std::string& log_id, const BevCanvasSpec& spec,
+                                                  const fs::path& log_dir, const BevCanvasSpec& spec,
                                                   const AccuracyOptions& options) {
+  const std::string log_id = log_dir.filename().string();
   const IngestShard shard = load_ingest_shard(out_root / log_id / "ingest");
   const WorldTexture texture = load_truth_texture(truth_dir);
+  // Where the log's raster knows the ground: the only place an orthoimage can be observed.
+  const GroundRaster ground = GroundRaster::load(log_dir / shard.files.ground_height, log_dir / shard.files.sim2);
   std::vector<FrameAccuracy> results;
   for (const ShardFrame& frame : shard.frames) {
     const std::string ts = std::to_string(frame.timestamp_ns);
@@ -105,8 +109,23 @@ std::vector<FrameAccuracy> measure_ortho_accuracy(const fs::path& out_root, cons
     FrameAccuracy acc;
     acc.timestamp_ns = frame.timestamp_ns;
     const double total = static_cast<double>(canvas.size_px()) * canvas.size_px();
-    acc.coverage = cv::countNonZero(observed) / total;
+    acc.coverage_window = cv::countNonZero(valid_gray) / total;
     acc.filled = cv::countNonZero(valid_gray == 128) / total;
+    // Coverage counts valid pixels (observed, or filled from observed neighbours within the
+    // fill limit) where the log's raster knows the ground; the directly observed share is
+    // reported beside it (forward casting leaves sub-pixel gaps beyond ~7 m, see ortho.md).
+    std::size_t ground_pixels = 0, valid_ground = 0, observed_ground = 0;
+    for (int row = 0; row < canvas.size_px(); ++row)
+      for (int col = 0; col < canvas.size_px(); ++col) {
+        const Eigen::Vector2d city = canvas.pixel_centre_to_city(col, row);
+        if (std::isnan(ground.height_at(city.x(), city.y()))) continue;
+        ++ground_pixels;
+        const std::uint8_t v = valid_gray.at<std::uint8_t>(row, col);
+        valid_ground += v != 0;
+        observed_ground += v == 255;
+      }
+    acc.coverage = ground_pixels ? static_cast<double>(valid_ground) / ground_pixels : 0.0;
+    acc.coverage_observed = ground_pixels ? static_cast<double>(observed_ground) / ground_pixels : 0.0;
     acc.psnr_db = psnr_over(sensor, truth, observed);
     const int size = canvas.size_px() / 2 * 2;
     cv::Mat window;
@@ -128,20 +147,27 @@ json accuracy_to_json(const std::string& log_id, const std::vector<FrameAccuracy
                       const AccuracyOptions& options) {
   json out = {{"log_id", log_id}, {"warmup_frames", options.warmup_frames}, {"frames", json::array()}};
   auto mean_of = [&](bool only_after_warmup) {
-    double coverage = 0, psnr = 0, offset = 0;
+    double coverage = 0, coverage_observed = 0, psnr = 0, offset = 0;
     int n = 0;
     for (const auto& f : frames) {
       if (only_after_warmup && !f.after_warmup) continue;
       coverage += f.coverage;
+      coverage_observed += f.coverage_observed;
       psnr += f.psnr_db;
       offset += f.offset_px;
       ++n;
     }
     if (n == 0) return json(nullptr);
-    return json{{"frames", n}, {"coverage", coverage / n}, {"psnr_db", psnr / n}, {"offset_px", offset / n}};
+    return json{{"frames", n},
+                {"coverage", coverage / n},
+                {"coverage_observed", coverage_observed / n},
+                {"psnr_db", psnr / n},
+                {"offset_px", offset / n}};
   };
   for (const auto& f : frames)
-    out["frames"].push_back({{"timestamp_ns", f.timestamp_ns}, {"coverage", f.coverage}, {"filled", f.filled},
+    out["frames"].push_back({{"timestamp_ns", f.timestamp_ns}, {"coverage", f.coverage},
+                             {"coverage_observed", f.coverage_observed}, {"coverage_window", f.coverage_window},
+                             {"filled", f.filled},
                              {"psnr_db", f.psnr_db}, {"offset_px", f.offset_px}, {"offset_x_px", f.offset_x_px},
                              {"offset_y_px", f.offset_y_px}, {"after_warmup", f.after_warmup}});
   out["mean"] = mean_of(false);
@@ -175,7 +201,7 @@ int run_accuracy_main(int argc, char** argv) {
     if (dir.filename().empty()) dir = dir.parent_path();
     const std::string log_id = dir.filename().string();
     const auto frames =
-        measure_ortho_accuracy(out_root, truth_dir, log_id, BevCanvasSpec::from_config(config), options);
+        measure_ortho_accuracy(out_root, truth_dir, dir, BevCanvasSpec::from_config(config), options);
     const json result = accuracy_to_json(log_id, frames, options);
     std::printf("%s\n", result.dump(2).c_str());
     if (!write_path.empty()) write_file_atomic(write_path, result.dump(2) + "\n");

@@ -2,8 +2,10 @@
 // Geometric accuracy of the orthoimagery, measured against the simulator's ground truth: for
 // every frame the orthoimage (OUT/<id>/ortho/<ts>.sensor.jpg + valid.png) is compared with the
 // world texture resampled on the same BevCanvas:
-//   coverage   fraction of the canvas observed (valid == 255)
-//   psnr_db    PSNR over observed pixels (RGB, peak 255)
+//   coverage   share of the window's ground (pixels where the log's raster has a height) that
+//              is valid in the orthoimage (observed, or filled within the fill limit);
+//              coverage_observed counts directly observed pixels only
+//   psnr_db    PSNR over directly observed pixels (RGB, peak 255)
 //   offset_px  length of the sub-pixel shift that best aligns output and truth (phase
 //              correlation of the luminance, unobserved pixels set to the mean)
 // It lives beside the simulator because it needs the truth; no production stage links it.
@@ -17,8 +19,10 @@ namespace tbv {
 
 struct FrameAccuracy {
   std::int64_t timestamp_ns = 0;
-  double coverage = 0;       // observed pixels / all pixels
-  double filled = 0;         // hole-filled pixels / all pixels
+  double coverage = 0;           // valid (observed or filled) / pixels where the raster knows the ground
+  double coverage_observed = 0;  // directly observed / pixels where the raster knows the ground
+  double coverage_window = 0;    // valid / all pixels of the window
+  double filled = 0;             // hole-filled pixels / all pixels
   double psnr_db = 0;        // over observed pixels; 0 when none
   double offset_px = 0;      // |(dx, dy)|
   double offset_x_px = 0, offset_y_px = 0;
@@ -29,11 +33,12 @@ struct AccuracyOptions {
   int warmup_frames = 2;  // frames counted as warm-up in the means marked "after_warmup"
 };
 
-/// Measures every frame of a log. `out_root`/<log_id>/{ingest,ortho} must exist; `truth_dir`
-/// is LOGS_ROOT/<log_id>.truth (its truth.json holds the world texture).
+/// Measures every frame of the log in `log_dir` (its name is the log id).
+/// `out_root`/<log_id>/{ingest,ortho} must exist; `truth_dir` is LOGS_ROOT/<log_id>.truth (its
+/// truth.json holds the world texture).
 std::vector<FrameAccuracy> measure_ortho_accuracy(const std::filesystem::path& out_root,
                                                   const std::filesystem::path& truth_dir,
-                                                  const std::string& log_id, const BevCanvasSpec& canvas,
+                                                  const std::filesystem::path& log_dir, const BevCanvasSpec& canvas,
                                                   const AccuracyOptions& options = {});
 
 /// {"log_id", "frames": [...], "mean": {...}, "mean_after_warmup": {...}}.

@@ -48,6 +48,12 @@ ok = {l["log_id"] for l in m["logs"] if l["status"] == "ok"}
 sys.exit(0 if set(sys.argv[2:]) <= ok and not m["failed_logs"] and m["counts"]["samples"] > 0 else 1)
 PY
 
+check "python tarfile reads every shard: grouping, JSON, sha256 of every shard" \
+  python3 scripts/verify_corpus.py "$work/A" --quiet
+check "a tampered shard is detected" bash -c "cp -r '$work/A' '$work/tampered' && \
+  printf x >> \"\$(ls '$work/tampered/shards/'*.tar | head -n1)\" && ! python3 scripts/verify_corpus.py '$work/tampered' --quiet > /dev/null"
+rm -rf "$work/tampered"
+
 # 2. a re-run does nothing and says so
 corpus "$work/A" -j2 > "$work/run_a2.txt" 2>&1
 check "re-run after success runs no stage" bash -c "! grep -E ': ok \(' '$work/run_a2.txt' && grep -q 'up to date' '$work/run_a2.txt'"

@@ -116,7 +116,13 @@ class TbvScore : public ::testing::Test {
   testing::CommandResult run(const std::string& args) {
     return testing::run_command("'" + binary_ + "' " + args);
   }
-  std::string path(const std::string& name) const { return "'" + (dir_ / name).string() + "'"; }
+  std::string path(const std::string& name) const {
+    // Built with += : g++ 12 -O3 warns falsely (-Wrestrict) on "'" + std::string + "'".
+    std::string quoted = "'";
+    quoted += (dir_ / name).string();
+    quoted += '\'';
+    return quoted;
+  }
 
   testing::ScratchDir dir_;
   std::string binary_;

@@ -40,10 +40,11 @@ LaneSegment lane(std::int64_t id, double y_right, double y_left, double x0, doub
 }
 
 // A painter for one draw call (tests only; real code keeps one painter per image).
-BevPainter& painter_of(cv::Mat& image, const BevCanvas& canvas) {
-  static std::unique_ptr<BevPainter> painter;
-  painter = std::make_unique<BevPainter>(image, canvas);
-  return *painter;
+// A painter for one drawing call: *painter_of(image, canvas) lives to the end of the statement.
+// (Not a static: a painter outliving the test would be destroyed after the thread's spare
+// coverage raster at exit.)
+std::unique_ptr<BevPainter> painter_of(cv::Mat& image, const BevCanvas& canvas) {
+  return std::make_unique<BevPainter>(image, canvas);
 }
 
 cv::Mat black(const BevCanvas& canvas) { return cv::Mat(canvas.cv_size(), CV_8UC3, cv::Scalar::all(0)); }
@@ -90,7 +91,7 @@ TEST(MapRasterizer, SolidWhiteLineIsSixPixelsWideAtItsRow) {
   const BevCanvas canvas(kCentre);
   const MapRasterizer rasterizer;
   cv::Mat image = black(canvas);
-  ASSERT_EQ(rasterizer.draw_boundary(painter_of(image, canvas), horizontal(2000.5, 985, 1015), LaneMarkType::SolidWhite,
+  ASSERT_EQ(rasterizer.draw_boundary(*painter_of(image, canvas), horizontal(2000.5, 985, 1015), LaneMarkType::SolidWhite,
                                      BoundarySide::Right),
             1);
   ASSERT_DOUBLE_EQ(row_of(2000.5), 975.0);
@@ -109,7 +110,7 @@ TEST(MapRasterizer, LinesAreSubPixelAccurateAndAntiAliased) {
   for (const double frac : {0.25, 0.5, 0.8}) {
     cv::Mat image = black(canvas);
     const double y = 2000.5 - frac * kRes;  // row 975 + frac
-    rasterizer.draw_boundary(painter_of(image, canvas), horizontal(y, 985, 1015), LaneMarkType::SolidWhite, BoundarySide::Left);
+    rasterizer.draw_boundary(*painter_of(image, canvas), horizontal(y, 985, 1015), LaneMarkType::SolidWhite, BoundarySide::Left);
     const auto profile = column_profile(image, 1000, 960, 990);
     const LineMeasure m = measure(profile, 960);
     EXPECT_NEAR(m.centre, 975.0 + frac, 0.15) << frac;
@@ -128,7 +129,7 @@ TEST(MapRasterizer, LinesAreSubPixelAccurateAndAntiAliased) {
 TEST(MapRasterizer, DashedLineIsHalfOnOverItsLength) {
   const BevCanvas canvas(kCentre);
   cv::Mat image = black(canvas);
-  MapRasterizer().draw_boundary(painter_of(image, canvas), horizontal(2000.5, 985, 1015), LaneMarkType::DashedWhite,
+  MapRasterizer().draw_boundary(*painter_of(image, canvas), horizontal(2000.5, 985, 1015), LaneMarkType::DashedWhite,
                                 BoundarySide::Right);
   // 30 m: 30 pieces of 1 m, 15 dashes; the painted length of each (caps included) is 1 m.
   const auto [duty, runs] = duty_and_runs(image, 975, col_of(985), col_of(1015));
@@ -143,7 +144,7 @@ TEST(MapRasterizer, DashedLineIsHalfOnOverItsLength) {
 TEST(MapRasterizer, DoubleLinesAreTwelvePixelsAtPlusMinusSevenPointSix) {
   const BevCanvas canvas(kCentre);
   cv::Mat image = black(canvas);
-  MapRasterizer().draw_boundary(painter_of(image, canvas), horizontal(2000.5, 985, 1015), LaneMarkType::DoubleSolidYellow,
+  MapRasterizer().draw_boundary(*painter_of(image, canvas), horizontal(2000.5, 985, 1015), LaneMarkType::DoubleSolidYellow,
                                 BoundarySide::Right);
   const LineMeasure upper = measure(column_profile(image, 1000, 950, 974), 950);
   const LineMeasure lower = measure(column_profile(image, 1000, 976, 1000), 976);
@@ -163,19 +164,19 @@ TEST(MapRasterizer, SolidDashPutsTheSolidLineOnTheLaneSide) {
   const int c0 = col_of(986), c1 = col_of(1014);
   // On a right boundary heading +x the lane is to the left (up in the image, row 967).
   cv::Mat right = black(canvas);
-  MapRasterizer().draw_boundary(painter_of(right, canvas), horizontal(2000.5, 985, 1015), LaneMarkType::SolidDashWhite,
+  MapRasterizer().draw_boundary(*painter_of(right, canvas), horizontal(2000.5, 985, 1015), LaneMarkType::SolidDashWhite,
                                 BoundarySide::Right);
   EXPECT_NEAR(duty_and_runs(right, 967, c0, c1).first, 1.0, 1e-9);
   EXPECT_NEAR(duty_and_runs(right, 983, c0, c1).first, 0.5, 0.05);
   // On a left boundary the lane is to the right (down, row 983).
   cv::Mat left = black(canvas);
-  MapRasterizer().draw_boundary(painter_of(left, canvas), horizontal(2000.5, 985, 1015), LaneMarkType::SolidDashWhite,
+  MapRasterizer().draw_boundary(*painter_of(left, canvas), horizontal(2000.5, 985, 1015), LaneMarkType::SolidDashWhite,
                                 BoundarySide::Left);
   EXPECT_NEAR(duty_and_runs(left, 983, c0, c1).first, 1.0, 1e-9);
   EXPECT_NEAR(duty_and_runs(left, 967, c0, c1).first, 0.5, 0.05);
   // DASH_SOLID_WHITE is drawn (mirror of SOLID_DASH_WHITE), not rejected.
   cv::Mat mirrored = black(canvas);
-  MapRasterizer().draw_boundary(painter_of(mirrored, canvas), horizontal(2000.5, 985, 1015), LaneMarkType::DashSolidWhite,
+  MapRasterizer().draw_boundary(*painter_of(mirrored, canvas), horizontal(2000.5, 985, 1015), LaneMarkType::DashSolidWhite,
                                 BoundarySide::Right);
   EXPECT_NEAR(duty_and_runs(mirrored, 983, c0, c1).first, 1.0, 1e-9);
   EXPECT_NEAR(duty_and_runs(mirrored, 967, c0, c1).first, 0.5, 0.05);

@@ -1,0 +1,26 @@
+#pragma once
+// Bounded hole filling of the orthoimage (replaces the reference's Delaunay interpolation,
+// tbv-method.md §4.9 step 6 and §11 items 6 and 9).
+//
+// Which pixels: the holes INSIDE the observed region, defined as the morphological closing of
+// the observed mask with a (2k+1)x(2k+1) square (k = max_px) minus the observed pixels. A closing
+// fills gaps narrower than about 2k pixels and does not grow the region's outer boundary, so
+// nothing outside the observed area is invented (those pixels stay 0 = never observed).
+// Colour: grown inward from the hole's rim, one 8-neighbour ring per pass, each new pixel the
+// mean of its already known 8-neighbours (rounded), reading only the previous pass: the result is
+// independent of evaluation order and thread count. At most 2k+1 passes.
+#include <opencv2/core.hpp>
+
+#include <cstddef>
+
+namespace tbv {
+
+inline constexpr std::uint8_t kValidObserved = 255;
+inline constexpr std::uint8_t kValidFilled = 128;
+inline constexpr std::uint8_t kValidNever = 0;
+
+/// rgb: CV_8UC3; valid: CV_8U with 255 (observed) or 0. Fills holes as described, marks them
+/// 128 in `valid`, returns how many pixels were filled. max_px <= 0 does nothing.
+std::size_t fill_holes(cv::Mat& rgb, cv::Mat& valid, int max_px);
+
+}  // namespace tbv

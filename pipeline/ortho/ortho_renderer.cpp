@@ -1,0 +1,427 @@
+#include "ortho/ortho_renderer.h"
+
+#include <embree3/rtcore.h>
+#include <oneapi/tbb/parallel_for.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <limits>
+
+#include "core/config.h"
+#include "core/error.h"
+#include "ortho/hole_fill.h"
+#include "ortho/inverse_projection.h"
+
+namespace tbv {
+namespace {
+
+constexpr int kTilePx = 32;    // cast work unit (pixels per side)
+constexpr int kPacketSide = 4;  // 4x4 = 16-ray packets
+constexpr int kAggregateBandRows = 8;
+
+double elapsed_ms(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+}
+
+BevCanvasSpec snapped(BevCanvasSpec spec) {
+  // The orthoimage always uses the snapped lattice (as the reference's sensor crop does); the
+  // reference's truncated window is a map-raster comparison option only.
+  spec.centre_rule = CentreRule::Snapped;
+  return spec;
+}
+
+/// A hit before per-image de-duplication.
+struct RawHit {
+  std::int32_t gcol = 0, grow = 0;
+  std::uint16_t footprint_q = 0;
+  std::array<std::uint8_t, 3> rgb{};
+};
+
+struct TileResult {
+  std::vector<RawHit> hits;
+  CastStats stats;
+};
+
+void add_stats(CastStats& into, const CastStats& s) {
+  into.rays += s.rays;
+  into.masked += s.masked;
+  into.hits += s.hits;
+  into.back_face += s.back_face;
+  into.not_ground += s.not_ground;
+  into.cells += s.cells;
+}
+
+/// Everything a cast task needs about the image, precomputed once.
+struct CastSetup {
+  const EmbreeScene* scene = nullptr;
+  const CameraImage* image = nullptr;
+  const GroundRaster* raster = nullptr;
+  const OrthoOptions* options = nullptr;
+  const BevCanvas* lattice = nullptr;
+  Eigen::Matrix3f city_R_cam;
+  Eigen::Vector3f origin_local;
+  float focal = 1.0f;
+  double cx = 0, cy = 0, inv_fx = 1, inv_fy = 1;
+};
+
+void cast_packet(const CastSetup& s, int col0, int row0, TileResult& out) {
+  const cv::Mat& rgb = s.image->rgb;
+  const cv::Mat& mask = s.image->mask;
+  alignas(64) int valid[16];
+  alignas(64) RTCRayHit16 rh;
+  Eigen::Vector3f dirs[16];
+  bool any = false;
+  for (int k = 0; k < 16; ++k) {
+    const int col = col0 + k % kPacketSide, row = row0 + k / kPacketSide;
+    valid[k] = 0;
+    rh.ray.tnear[k] = 0.0f;
+    rh.ray.tfar[k] = -1.0f;
+    rh.ray.org_x[k] = rh.ray.org_y[k] = rh.ray.org_z[k] = 0.0f;
+    rh.ray.dir_x[k] = rh.ray.dir_y[k] = 0.0f;
+    rh.ray.dir_z[k] = 1.0f;
+    rh.ray.mask[k] = 0xFFFFFFFFu;
+    rh.ray.flags[k] = 0;
+    rh.ray.time[k] = 0.0f;
+    rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
+    if (col >= rgb.cols || row >= rgb.rows) continue;
+    if (!mask.empty() && mask.at<std::uint8_t>(row, col) != 0) {
+      ++out.stats.masked;
+      continue;
+    }
+    ++out.stats.rays;
+    // PinholeCamera::pixel_ray's formula (ray through the centre of pixel (col, row), real
+    // principal point), inlined in float for speed.
+    const Eigen::Vector3f d_cam(static_cast<float>((col - s.cx) * s.inv_fx), static_cast<float>((row - s.cy) * s.inv_fy),
+                                1.0f);
+    dirs[k] = (s.city_R_cam * d_cam).normalized();
+    valid[k] = -1;
+    any = true;
+    rh.ray.org_x[k] = s.origin_local.x();
+    rh.ray.org_y[k] = s.origin_local.y();
+    rh.ray.org_z[k] = s.origin_local.z();
+    rh.ray.dir_x[k] = dirs[k].x();
+    rh.ray.dir_y[k] = dirs[k].y();
+    rh.ray.dir_z[k] = dirs[k].z();
+    rh.ray.tnear[k] = static_cast<float>(s.options->min_range_m);
+    rh.ray.tfar[k] = static_cast<float>(s.options->max_range_m);
+  }
+  if (!any) return;
+  RTCIntersectContext context;
+  rtcInitIntersectContext(&context);
+  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  rtcIntersect16(valid, s.scene->handle(), &context, &rh);
+  for (int k = 0; k < 16; ++k) {
+    if (valid[k] == 0 || rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
+    const std::uint32_t prim = rh.hit.primID[k];
+    const float t = rh.ray.tfar[k];
+    if (!s.scene->front_facing(prim, dirs[k])) {
+      ++out.stats.back_face;
+      continue;
+    }
+    const Eigen::Vector3d city = s.scene->to_city(s.origin_local + t * dirs[k]);
+    if (s.raster != nullptr && s.options->ground_filter &&
+        !s.raster->is_ground(city, s.options->ground_filter_threshold_m)) {
+      ++out.stats.not_ground;
+      continue;
+    }
+    ++out.stats.hits;
+    const double cos_incidence = std::abs(s.scene->normal(prim).dot(dirs[k]));
+    RawHit hit;
+    const Eigen::Vector2i cell = lattice_cell(*s.lattice, city.head<2>());
+    hit.gcol = cell.x();
+    hit.grow = cell.y();
+    hit.footprint_q = quantise_footprint(pixel_footprint_m(t, cos_incidence, s.focal));
+    const int col = col0 + k % kPacketSide, row = row0 + k / kPacketSide;
+    const cv::Vec3b& c = rgb.at<cv::Vec3b>(row, col);
+    hit.rgb = {c[0], c[1], c[2]};
+    out.hits.push_back(hit);
+  }
+}
+
+/// One sample per cell (the smallest footprint; on a tie the first in tile/pixel order), sorted
+/// by (grow, gcol). Hits are bucketed by lattice row (stable counting sort), then each row is
+/// reduced on its own, rows in parallel, into a per-row slice of the output.
+void deduplicate(const std::vector<TileResult>& tiles, ImageHits& out) {
+  std::int32_t rmin = std::numeric_limits<std::int32_t>::max(), rmax = std::numeric_limits<std::int32_t>::min();
+  std::int32_t cmin = rmin, cmax = rmax;
+  std::size_t total = 0;
+  for (const TileResult& t : tiles)
+    for (const RawHit& h : t.hits) {
+      rmin = std::min(rmin, h.grow);
+      rmax = std::max(rmax, h.grow);
+      cmin = std::min(cmin, h.gcol);
+      cmax = std::max(cmax, h.gcol);
+      ++total;
+    }
+  if (total == 0) {
+    out.rows = {0};
+    return;
+  }
+  const auto height = static_cast<std::size_t>(rmax - rmin) + 1;
+  const auto width = static_cast<std::size_t>(cmax - cmin) + 1;
+  std::vector<std::uint32_t> start(height + 1, 0);
+  for (const TileResult& t : tiles)
+    for (const RawHit& h : t.hits) ++start[static_cast<std::size_t>(h.grow - rmin) + 1];
+  for (std::size_t r = 0; r < height; ++r) start[r + 1] += start[r];
+  std::vector<const RawHit*> by_row(total);
+  {
+    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
+    for (const TileResult& t : tiles)
+      for (const RawHit& h : t.hits) by_row[fill[static_cast<std::size_t>(h.grow - rmin)]++] = &h;
+  }
+  // Per row: the best hit of each cell, then the cells in column order.
+  std::vector<std::vector<HitSample>> rows(height);
+  oneapi::tbb::parallel_for(std::size_t{0}, height, [&](std::size_t r) {
+    if (start[r] == start[r + 1]) return;
+    std::vector<const RawHit*> best(width, nullptr);
+    std::int32_t lo = cmax, hi = cmin;
+    for (std::uint32_t i = start[r]; i < start[r + 1]; ++i) {
+      const RawHit* h = by_row[i];
+      const RawHit*& slot = best[static_cast<std::size_t>(h->gcol - cmin)];
+      if (slot == nullptr || h->footprint_q < slot->footprint_q) slot = h;
+      lo = std::min(lo, h->gcol);
+      hi = std::max(hi, h->gcol);
+    }
+    for (std::int32_t c = lo; c <= hi; ++c)
+      if (const RawHit* h = best[static_cast<std::size_t>(c - cmin)]) rows[r].push_back({h->gcol, h->footprint_q, h->rgb});
+  });
+  out.grow0 = rmin;
+  out.rows.assign(height + 1, 0);
+  std::size_t cells = 0;
+  for (const auto& row : rows) cells += row.size();
+  out.samples.reserve(cells);
+  for (std::size_t r = 0; r < height; ++r) {
+    out.rows[r] = static_cast<std::uint32_t>(out.samples.size());
+    out.samples.insert(out.samples.end(), rows[r].begin(), rows[r].end());
+  }
+  out.rows[height] = static_cast<std::uint32_t>(out.samples.size());
+}
+
+}  // namespace
+
+OrthoMode parse_ortho_mode(const std::string& name, const std::string& where) {
+  if (name == "raycast") return OrthoMode::raycast;
+  if (name == "inverse") return OrthoMode::inverse;
+  fail(where, "key 'ortho.mode' must be raycast or inverse (got '{}')", name);
+}
+
+std::string to_string(OrthoMode mode) { return mode == OrthoMode::raycast ? "raycast" : "inverse"; }
+
+OrthoOptions OrthoOptions::from_config(const Config& config) {
+  OrthoOptions o;
+  const std::string& where = config.origin();
+  o.mode = parse_ortho_mode(config.get_or<std::string>("ortho.mode", "raycast"), where);
+  o.ring_buffer_per_camera = config.get_or<int>("ortho.ring_buffer_per_camera", o.ring_buffer_per_camera);
+  o.max_range_m = config.get_or<double>("ortho.max_range_m", o.max_range_m);
+  o.min_range_m = config.get_or<double>("ortho.min_range_m", o.min_range_m);
+  o.ground_filter_threshold_m = config.get_or<double>("ortho.ground_filter_threshold_m", o.ground_filter_threshold_m);
+  o.ground_filter = config.get_or<bool>("ortho.ground_filter", o.ground_filter);
+  o.hole_fill_max_px = config.get_or<int>("ortho.hole_fill_max_px", o.hole_fill_max_px);
+  o.output_format = config.get_or<std::string>("ortho.output_format", o.output_format);
+  o.jpeg_quality = config.get_or<int>("ortho.jpeg_quality", o.jpeg_quality);
+  o.decode_scale = config.get_or<int>("ortho.decode_scale", o.decode_scale);
+  o.mask_dir = config.get_or<std::string>("ortho.mask_dir", o.mask_dir);
+  o.occlusion_epsilon_m = config.get_or<double>("ortho.occlusion_epsilon_m", o.occlusion_epsilon_m);
+  TBV_CHECK(o.ring_buffer_per_camera >= 1 && o.ring_buffer_per_camera <= 1000, where,
+            "key 'ortho.ring_buffer_per_camera' must be in 1..1000");
+  TBV_CHECK(std::isfinite(o.max_range_m) && o.max_range_m > 0, where, "key 'ortho.max_range_m' must be positive");
+  TBV_CHECK(std::isfinite(o.min_range_m) && o.min_range_m > 0 && o.min_range_m < o.max_range_m, where,
+            "key 'ortho.min_range_m' must be in (0, max_range_m)");
+  TBV_CHECK(std::isfinite(o.ground_filter_threshold_m) && o.ground_filter_threshold_m >= 0, where,
+            "key 'ortho.ground_filter_threshold_m' must be >= 0");
+  TBV_CHECK(o.hole_fill_max_px >= 0 && o.hole_fill_max_px <= 64, where, "key 'ortho.hole_fill_max_px' must be in 0..64");
+  TBV_CHECK(o.output_format == "jpg" || o.output_format == "png", where,
+            "key 'ortho.output_format' must be jpg or png (got '{}')", o.output_format);
+  TBV_CHECK(o.jpeg_quality >= 1 && o.jpeg_quality <= 100, where, "key 'ortho.jpeg_quality' must be in 1..100");
+  TBV_CHECK(o.decode_scale == 0 || o.decode_scale == 1 || o.decode_scale == 2 || o.decode_scale == 4 ||
+                o.decode_scale == 8,
+            where, "key 'ortho.decode_scale' must be 0 (auto), 1, 2, 4 or 8");
+  TBV_CHECK(std::isfinite(o.occlusion_epsilon_m) && o.occlusion_epsilon_m >= 0, where,
+            "key 'ortho.occlusion_epsilon_m' must be >= 0");
+  return o;
+}
+
+int decode_scale_for(const PinholeCamera& full_camera, const OrthoOptions& options, double bev_resolution_m) {
+  if (options.decode_scale != 0) return options.decode_scale;
+  const double f = std::min(full_camera.fx(), full_camera.fy());
+  for (int s : {8, 4, 2})
+    if (s * options.max_range_m / f <= bev_resolution_m) return s;
+  return 1;
+}
+
+std::uint16_t quantise_footprint(double footprint_m) {
+  const double q = std::round(footprint_m / 1e-5);
+  if (!(q >= 0.0)) return 65535;  // NaN
+  return static_cast<std::uint16_t>(std::min(q, 65535.0));
+}
+
+ObservationKey observation_key(std::uint16_t footprint_q, std::uint32_t sequence, int camera_index) {
+  return (static_cast<ObservationKey>(footprint_q) << 40) |
+         (static_cast<ObservationKey>(0xFFFFFFFFu - sequence) << 8) |
+         static_cast<ObservationKey>(static_cast<std::uint8_t>(camera_index));
+}
+
+double pixel_footprint_m(double distance_m, double cos_incidence, double focal_px) {
+  return distance_m / (focal_px * std::sqrt(std::max(cos_incidence, 1e-6)));
+}
+
+Eigen::Vector2i lattice_cell(const BevCanvas& canvas, const Eigen::Vector2d& city_xy) {
+  const cv::Point p = BevCanvas::pixel_index(canvas.city_to_pixel(city_xy));
+  const int h = canvas.half_extent_px();
+  const auto cx = static_cast<int>(std::lround(canvas.centre_index().x()));
+  const auto cy = static_cast<int>(std::lround(canvas.centre_index().y()));
+  return {p.x - h + cx, p.y - h - cy};
+}
+
+Eigen::Vector2i lattice_to_pixel(const BevCanvas& canvas, std::int32_t gcol, std::int32_t grow) {
+  const int h = canvas.half_extent_px();
+  const auto cx = static_cast<int>(std::lround(canvas.centre_index().x()));
+  const auto cy = static_cast<int>(std::lround(canvas.centre_index().y()));
+  return {gcol + h - cx, grow + h + cy};
+}
+
+ImageHits cast_image(const EmbreeScene& scene, const CameraImage& image, const GroundRaster* raster,
+                     const OrthoOptions& options, const BevCanvasSpec& spec, CastStats* stats) {
+  const PinholeCamera& camera = image.camera;
+  TBV_CHECK(image.rgb.type() == CV_8UC3 && image.rgb.cols == camera.width() && image.rgb.rows == camera.height(),
+            camera.name(), "image is {}x{} (type {}), camera is {}x{}", image.rgb.cols, image.rgb.rows,
+            image.rgb.type(), camera.width(), camera.height());
+  TBV_CHECK(image.mask.empty() || (image.mask.type() == CV_8U && image.mask.size() == image.rgb.size()),
+            camera.name(), "the ego mask does not match the image");
+  const SE3 city_SE3_cam = image.city_SE3_camera();
+  const BevCanvas lattice(city_SE3_cam.translation().head<2>(), snapped(spec));
+  CastSetup setup;
+  setup.scene = &scene;
+  setup.image = &image;
+  setup.raster = raster;
+  setup.options = &options;
+  setup.lattice = &lattice;
+  setup.city_R_cam = city_SE3_cam.rotation().cast<float>();
+  setup.origin_local = scene.to_local(city_SE3_cam.translation());
+  setup.focal = static_cast<float>(std::sqrt(camera.fx() * camera.fy()));
+  setup.cx = camera.cx();
+  setup.cy = camera.cy();
+  setup.inv_fx = 1.0 / camera.fx();
+  setup.inv_fy = 1.0 / camera.fy();
+
+  const int tiles_x = (camera.width() + kTilePx - 1) / kTilePx;
+  const int tiles_y = (camera.height() + kTilePx - 1) / kTilePx;
+  std::vector<TileResult> tiles(static_cast<std::size_t>(tiles_x) * static_cast<std::size_t>(tiles_y));
+  oneapi::tbb::parallel_for(std::size_t{0}, tiles.size(), [&](std::size_t t) {
+    const int col0 = static_cast<int>(t % static_cast<std::size_t>(tiles_x)) * kTilePx;
+    const int row0 = static_cast<int>(t / static_cast<std::size_t>(tiles_x)) * kTilePx;
+    tiles[t].hits.reserve(kTilePx * kTilePx);
+    for (int r = row0; r < std::min(row0 + kTilePx, camera.height()); r += kPacketSide)
+      for (int c = col0; c < std::min(col0 + kTilePx, camera.width()); c += kPacketSide)
+        cast_packet(setup, c, r, tiles[t]);
+  });
+  ImageHits out;
+  out.camera_index = image.camera_index;
+  out.sequence = image.sequence;
+  deduplicate(tiles, out);
+  if (stats != nullptr) {
+    for (const TileResult& t : tiles) add_stats(*stats, t.stats);
+    stats->cells += out.samples.size();
+  }
+  return out;
+}
+
+OrthoImageRenderer::OrthoImageRenderer(const TriangleMesh& city_mesh, const OrthoOptions& options,
+                                       const BevCanvasSpec& spec, const GroundRaster* raster)
+    : options_(options), spec_(snapped(spec)), raster_(raster), mesh_(city_mesh), scene_(mesh_) {
+  if (options_.mode == OrthoMode::inverse)
+    inverse_ = std::make_unique<InverseProjector>(mesh_, scene_, options_, options_.ground_filter ? raster_ : nullptr);
+}
+
+OrthoImageRenderer::~OrthoImageRenderer() = default;
+
+void OrthoImageRenderer::add_image(CameraImage image) {
+  const auto capacity = static_cast<std::size_t>(options_.ring_buffer_per_camera);
+  if (options_.mode == OrthoMode::raycast) {
+    const auto start = std::chrono::steady_clock::now();
+    ImageHits hits = cast_image(scene_, image, raster_, options_, spec_, &cast_stats_);
+    times_.cast_ms += elapsed_ms(start);
+    hits_.try_emplace(image.camera_index, capacity).first->second.push(std::move(hits));
+    return;
+  }
+  const int camera_index = image.camera_index;
+  images_.try_emplace(camera_index, capacity)
+      .first->second.push(std::make_shared<const CameraImage>(std::move(image)));
+}
+
+std::size_t OrthoImageRenderer::buffered_images() const {
+  std::size_t n = 0;
+  for (const auto& [camera, buffer] : hits_) n += buffer.size();
+  for (const auto& [camera, buffer] : images_) n += buffer.size();
+  return n;
+}
+
+std::size_t OrthoImageRenderer::buffered_bytes() const {
+  std::size_t n = 0;
+  for (const auto& [camera, buffer] : hits_)
+    for (const ImageHits& h : buffer) n += h.bytes();
+  for (const auto& [camera, buffer] : images_)
+    for (const auto& image : buffer) n += image->rgb.total() * image->rgb.elemSize();
+  return n;
+}
+
+OrthoImage OrthoImageRenderer::aggregate_hits(const BevCanvas& canvas) const {
+  const int n = canvas.size_px();
+  std::vector<const ImageHits*> lists;
+  for (const auto& [camera, buffer] : hits_)
+    for (const ImageHits& h : buffer) lists.push_back(&h);
+  OrthoImage out;
+  out.rgb = cv::Mat(n, n, CV_8UC3, cv::Scalar(0, 0, 0));
+  out.valid = cv::Mat(n, n, CV_8U, cv::Scalar(kValidNever));
+  const int bands = (n + kAggregateBandRows - 1) / kAggregateBandRows;
+  std::vector<ObservationKey> keys(static_cast<std::size_t>(n) * static_cast<std::size_t>(n), kNoObservation);
+  // Global lattice (0, 0) in this canvas: col = gcol + origin.x, row = grow + origin.y.
+  const Eigen::Vector2i origin = lattice_to_pixel(canvas, 0, 0);
+  oneapi::tbb::parallel_for(0, bands, [&](int band) {
+    for (int row = band * kAggregateBandRows; row < std::min(n, (band + 1) * kAggregateBandRows); ++row) {
+      ObservationKey* row_keys = keys.data() + static_cast<std::size_t>(row) * static_cast<std::size_t>(n);
+      auto* row_rgb = out.rgb.ptr<cv::Vec3b>(row);
+      for (const ImageHits* h : lists) {
+        const std::int64_t k = static_cast<std::int64_t>(row - origin.y()) - h->grow0;
+        if (k < 0 || k + 1 >= static_cast<std::int64_t>(h->rows.size())) continue;
+        for (std::uint32_t s = h->rows[static_cast<std::size_t>(k)]; s < h->rows[static_cast<std::size_t>(k) + 1]; ++s) {
+          const HitSample& sample = h->samples[s];
+          const int col = sample.gcol + origin.x();
+          if (col < 0 || col >= n) continue;
+          const ObservationKey key = observation_key(sample.footprint_q, h->sequence, h->camera_index);
+          if (key < row_keys[col]) {
+            row_keys[col] = key;
+            row_rgb[col] = cv::Vec3b(sample.rgb[0], sample.rgb[1], sample.rgb[2]);
+          }
+        }
+      }
+      auto* valid = out.valid.ptr<std::uint8_t>(row);
+      for (int col = 0; col < n; ++col)
+        if (row_keys[col] != kNoObservation) valid[col] = kValidObserved;
+    }
+  });
+  return out;
+}
+
+OrthoImage OrthoImageRenderer::render(const Eigen::Vector2d& ego_xy) {
+  const BevCanvas canvas(ego_xy, spec_);
+  auto start = std::chrono::steady_clock::now();
+  OrthoImage out;
+  if (options_.mode == OrthoMode::raycast) {
+    out = aggregate_hits(canvas);
+  } else {
+    std::vector<const CameraImage*> images;
+    for (const auto& [camera, buffer] : images_)
+      for (const auto& image : buffer) images.push_back(image.get());
+    inverse_->render(canvas, images, out.rgb, out.valid);
+  }
+  out.observed = static_cast<std::size_t>(cv::countNonZero(out.valid));
+  times_.aggregate_ms += elapsed_ms(start);
+  start = std::chrono::steady_clock::now();
+  out.filled = fill_holes(out.rgb, out.valid, options_.hole_fill_max_px);
+  times_.fill_ms += elapsed_ms(start);
+  return out;
+}
+
+}  // namespace tbv

@@ -1,0 +1,1 @@
+tbv_add_stage(groundmesh LIBS tbv_ortho)

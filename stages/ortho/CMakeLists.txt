@@ -1,0 +1,1 @@
+tbv_add_stage(ortho LIBS tbv_ortho)

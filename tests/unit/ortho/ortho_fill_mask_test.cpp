@@ -1,0 +1,97 @@
+// Hole filling, the valid-mask values, quantities of the view-quality key and the TbV ego masks.
+#include <gtest/gtest.h>
+
+#include "ortho/ego_mask.h"
+#include "ortho/hole_fill.h"
+#include "ortho/ortho_renderer.h"
+#include "test_support.h"
+
+namespace tbv {
+namespace {
+
+TEST(OrthoHoleFill, FillsAOnePixelGapInsideAndLeavesOutsideUnobserved) {
+  cv::Mat rgb(41, 41, CV_8UC3, cv::Scalar(0, 0, 0));
+  cv::Mat valid(41, 41, CV_8U, cv::Scalar(kValidNever));
+  const cv::Rect square(10, 10, 21, 21);
+  rgb(square).setTo(cv::Scalar(100, 150, 200));
+  valid(square).setTo(cv::Scalar(kValidObserved));
+  rgb.col(20).setTo(cv::Scalar(0, 0, 0));  // a 1-px gap through the whole square
+  valid.col(20).rowRange(10, 31).setTo(cv::Scalar(kValidNever));
+  const std::size_t filled = fill_holes(rgb, valid, 2);
+  EXPECT_EQ(filled, 21u);
+  for (int r = 10; r <= 30; ++r) {
+    EXPECT_EQ(valid.at<std::uint8_t>(r, 20), kValidFilled) << r;
+    EXPECT_EQ(rgb.at<cv::Vec3b>(r, 20), cv::Vec3b(100, 150, 200)) << r;
+  }
+  EXPECT_EQ(valid.at<std::uint8_t>(15, 15), kValidObserved);
+  for (const cv::Point p : {cv::Point(5, 5), cv::Point(9, 20), cv::Point(31, 20), cv::Point(20, 9), cv::Point(20, 31)}) {
+    EXPECT_EQ(valid.at<std::uint8_t>(p), kValidNever) << p;
+    EXPECT_EQ(rgb.at<cv::Vec3b>(p), cv::Vec3b(0, 0, 0)) << p;
+  }
+}
+
+TEST(OrthoHoleFill, BlendsTheRimAndRespectsTheLimit) {
+  cv::Mat rgb(30, 60, CV_8UC3, cv::Scalar(0, 0, 0));
+  cv::Mat valid(30, 60, CV_8U, cv::Scalar(kValidNever));
+  rgb(cv::Rect(0, 0, 20, 30)).setTo(cv::Scalar(0, 0, 0));
+  rgb(cv::Rect(23, 0, 9, 30)).setTo(cv::Scalar(200, 200, 200));
+  valid(cv::Rect(0, 0, 20, 30)).setTo(cv::Scalar(kValidObserved));   // black, observed
+  valid(cv::Rect(23, 0, 9, 30)).setTo(cv::Scalar(kValidObserved));  // grey; a 3-px gap 20..22
+  rgb(cv::Rect(50, 0, 10, 30)).setTo(cv::Scalar(50, 50, 50));
+  valid(cv::Rect(50, 0, 10, 30)).setTo(cv::Scalar(kValidObserved));  // 18 px away: too far for k = 4
+  fill_holes(rgb, valid, 4);
+  EXPECT_EQ(valid.at<std::uint8_t>(15, 20), kValidFilled);
+  EXPECT_EQ(valid.at<std::uint8_t>(15, 22), kValidFilled);
+  // Pass 1 copies each rim inward, pass 2 meets in the middle: the mean of the two sides.
+  EXPECT_EQ(rgb.at<cv::Vec3b>(15, 20)[0], 0);
+  EXPECT_EQ(rgb.at<cv::Vec3b>(15, 21)[0], 100);
+  EXPECT_EQ(rgb.at<cv::Vec3b>(15, 22)[0], 200);
+  for (int c = 32; c < 50; ++c) EXPECT_EQ(valid.at<std::uint8_t>(15, c), kValidNever) << c;
+}
+
+TEST(OrthoQuality, KeyOrdersFootprintThenRecencyThenCameraOrder) {
+  EXPECT_LT(observation_key(100, 1, 6), observation_key(101, 9, 0));  // smaller footprint first
+  EXPECT_LT(observation_key(100, 9, 6), observation_key(100, 8, 0));  // then the more recent cast
+  EXPECT_LT(observation_key(100, 9, 2), observation_key(100, 9, 3));  // then the camera order
+  EXPECT_LT(pixel_footprint_m(5.0, 1.0, 1000.0), pixel_footprint_m(10.0, 1.0, 1000.0));
+  EXPECT_LT(pixel_footprint_m(5.0, 1.0, 1000.0), pixel_footprint_m(5.0, 0.2, 1000.0));
+  EXPECT_EQ(quantise_footprint(0.00123), 123);
+  EXPECT_EQ(quantise_footprint(10.0), 65535);
+}
+
+TEST(OrthoQuality, DecodeScaleKeepsFullResolutionAtTbvSizes) {
+  const SE3 mount;
+  const PinholeCamera front("ring_front_center", 1550, 2048, 1686.2, 1686.2, 771.3, 1030.5, mount);
+  const PinholeCamera ring("ring_side_left", 1024, 775, 842.0, 842.0, 511.0, 387.0, mount);
+  OrthoOptions o;
+  EXPECT_EQ(decode_scale_for(front, o, 0.02), 1);
+  EXPECT_EQ(decode_scale_for(ring, o, 0.02), 1);
+  EXPECT_EQ(decode_scale_for(front, o, 0.10), 4);  // 4 * 25 / 1686 = 5.9 cm <= 10 cm
+  o.decode_scale = 2;
+  EXPECT_EQ(decode_scale_for(ring, o, 0.02), 2);
+}
+
+TEST(OrthoEgoMask, TbvDefaultsApplyAtTheirImageSizes) {
+  const auto dir = testing::source_dir() / "configs" / "masks";
+  const auto masks = load_ego_masks(dir, {"ring_rear_left", "ring_front_center", "ring_rear_right", "ring_side_left"});
+  ASSERT_EQ(masks.size(), 3u);
+  // Front centre: full resolution, portrait.
+  const cv::Mat front = masks.at("ring_front_center").rasterize(cv::Size(1550, 2048));
+  EXPECT_EQ(front.at<std::uint8_t>(2040, 775), 255);
+  EXPECT_EQ(front.at<std::uint8_t>(1700, 775), 0);
+  EXPECT_EQ(front.at<std::uint8_t>(1900, 5), 255);   // below (0,1887)
+  EXPECT_EQ(front.at<std::uint8_t>(1870, 5), 0);
+  // Rear left: drawn at 2048x1550, used at 1024x775 (x0.5): (0,1359)->(0,679.5), (1539,1549)->(769.5,774.5).
+  const cv::Mat rear_left = masks.at("ring_rear_left").rasterize(cv::Size(1024, 775));
+  EXPECT_EQ(rear_left.at<std::uint8_t>(770, 100), 255);
+  EXPECT_EQ(rear_left.at<std::uint8_t>(690, 10), 255);
+  EXPECT_EQ(rear_left.at<std::uint8_t>(660, 10), 0);
+  EXPECT_EQ(rear_left.at<std::uint8_t>(770, 1000), 0);  // right of (769.5, 774.5)
+  const cv::Mat rear_right = masks.at("ring_rear_right").rasterize(cv::Size(1024, 775));
+  EXPECT_EQ(rear_right.at<std::uint8_t>(770, 1000), 255);
+  EXPECT_EQ(rear_right.at<std::uint8_t>(600, 1000), 0);
+  EXPECT_THROW(masks.at("ring_rear_left").rasterize(cv::Size(1024, 1024)), Error);
+}
+
+}  // namespace
+}  // namespace tbv

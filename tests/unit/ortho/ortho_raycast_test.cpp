@@ -1,0 +1,171 @@
+// Ray casting against synthetic meshes: analytic hit points, nearest hit, hits behind the camera,
+// the range limit, ego masks and the per-image hit lists.
+#include <gtest/gtest.h>
+
+#include <cmath>
+
+#include "ortho/embree_scene.h"
+#include "ortho/ortho_renderer.h"
+#include "ortho_fixture.h"
+
+namespace tbv {
+namespace {
+
+using namespace ortho_test;
+
+TEST(OrthoRaycast, PixelRayHitsTiltedPlaneWhereTheFormulaSays) {
+  // z = z0 + 0.05 (x - x0) + 0.02 (y - y0): a plane, exactly represented by the mesh.
+  const double x0 = std::floor(kEgo.x()), y0 = std::floor(kEgo.y());
+  auto height = [&](double x, double y) { return kEgo.z() + 0.05 * (x - x0) + 0.02 * (y - y0); };
+  TriangleMesh mesh;
+  add_plane(mesh, x0 - 30, y0 - 30, x0 + 30, y0 + 30, height);
+  const EmbreeScene scene(mesh);
+  const PinholeCamera camera = make_camera();
+  const SE3 city_SE3_cam = ego_pose(kEgo, 20.0) * camera.ego_SE3_camera();
+  const Eigen::Vector3d o = city_SE3_cam.translation();
+  const Eigen::Vector3d n(-0.05, -0.02, 1.0);
+  const double c = n.dot(Eigen::Vector3d(x0, y0, kEgo.z()));
+  int checked = 0;
+  for (int row = 60; row < 120; row += 7)
+    for (int col = 0; col < 160; col += 13) {
+      const Eigen::Vector3d d = city_SE3_cam.rotate(camera.pixel_ray(col, row));
+      const double t = (c - n.dot(o)) / n.dot(d);
+      ASSERT_GT(t, 0.0);
+      const SceneHit hit = scene.intersect(scene.to_local(o), d.cast<float>(), 0.01f, 100.0f);
+      ASSERT_TRUE(hit.hit) << col << "," << row;
+      EXPECT_TRUE(scene.front_facing(hit.prim, d.cast<float>()));
+      const Eigen::Vector3d p = scene.to_city(scene.to_local(o) + hit.t * d.cast<float>());
+      EXPECT_LT((p - (o + t * d)).norm(), 1e-3) << col << "," << row << " t=" << t;
+      ++checked;
+    }
+  EXPECT_GT(checked, 50);
+}
+
+TEST(OrthoRaycast, PixelRayGoesThroughThePixelCentreWithThePrincipalPoint) {
+  const PinholeCamera camera = make_camera();
+  // The ray of pixel (cx, cy) rounded is the optical axis up to the sub-pixel offset.
+  const Eigen::Vector3d axis = camera.ray_camera(camera.cx(), camera.cy());
+  EXPECT_NEAR(axis.x(), 0.0, 1e-12);
+  EXPECT_NEAR(axis.y(), 0.0, 1e-12);
+  const Eigen::Vector3d r = camera.pixel_ray(10, 20);
+  EXPECT_NEAR(r.x() / r.z(), (10 - camera.cx()) / camera.fx(), 1e-12);
+  EXPECT_NEAR(r.y() / r.z(), (20 - camera.cy()) / camera.fy(), 1e-12);
+}
+
+TEST(OrthoRaycast, NearestHitWinsOverAFartherSurfaceListedFirst) {
+  // The lower ground plane comes FIRST in the triangle list; a raised slab 0.5 m above it comes
+  // after. The reference's first-in-list rule would take the ground; the nearest hit is the slab.
+  TriangleMesh mesh = flat_ground();
+  const double x0 = std::floor(kEgo.x()), y0 = std::floor(kEgo.y());
+  add_plane(mesh, x0 + 2, y0 - 3, x0 + 8, y0 + 3, [](double, double) { return kEgo.z() + 0.5; });
+  const EmbreeScene scene(mesh);
+  const Eigen::Vector3d o(x0, y0, kEgo.z() + 1.5);
+  const Eigen::Vector3d target(x0 + 5, y0, kEgo.z() + 0.5);
+  const Eigen::Vector3d d = (target - o).normalized();
+  const SceneHit hit = scene.intersect(scene.to_local(o), d.cast<float>(), 0.01f, 100.0f);
+  ASSERT_TRUE(hit.hit);
+  EXPECT_NEAR(hit.t, (target - o).norm(), 1e-3);
+  EXPECT_GE(hit.prim, flat_ground().triangles.size());  // a slab triangle
+}
+
+TEST(OrthoRaycast, HitsBehindTheCameraAreRejected) {
+  const TriangleMesh mesh = flat_ground();
+  const EmbreeScene scene(mesh);
+  // Looking 30 degrees UP: the backward extension of every ray meets the ground.
+  const PinholeCamera camera = make_camera(160, 120, 100.0, -45.0);
+  const CameraImage image = make_image(camera, ego_pose(), solid(camera, {200, 10, 10}));
+  CastStats stats;
+  const ImageHits hits = cast_image(scene, image, nullptr, options(OrthoMode::raycast), small_spec(), &stats);
+  EXPECT_EQ(stats.rays, 160u * 120u);
+  EXPECT_EQ(stats.hits, 0u);
+  EXPECT_TRUE(hits.samples.empty());
+  const Eigen::Vector3f o = scene.to_local(kEgo + Eigen::Vector3d(0, 0, 1.5));
+  EXPECT_FALSE(scene.intersect(o, Eigen::Vector3f(0.3f, 0.0f, 1.0f).normalized(), 0.01f, 100.0f).hit);
+  EXPECT_TRUE(scene.intersect(o, Eigen::Vector3f(0.3f, 0.0f, -1.0f).normalized(), 0.01f, 100.0f).hit);
+}
+
+TEST(OrthoRaycast, BackFaceHitsAreDropped) {
+  // A camera BELOW the ground looking up sees only back faces.
+  const TriangleMesh mesh = flat_ground();
+  const EmbreeScene scene(mesh);
+  const PinholeCamera camera = make_camera(160, 120, 100.0, -60.0);
+  const CameraImage image = make_image(camera, ego_pose(kEgo - Eigen::Vector3d(0, 0, 3.0)), solid(camera, {1, 2, 3}));
+  CastStats stats;
+  cast_image(scene, image, nullptr, options(OrthoMode::raycast), small_spec(), &stats);
+  EXPECT_GT(stats.back_face, 1000u);
+  EXPECT_EQ(stats.hits, 0u);
+}
+
+TEST(OrthoRaycast, RaysBeyondMaxRangeAreIgnored) {
+  const TriangleMesh mesh = flat_ground(80.0);
+  const EmbreeScene scene(mesh);
+  const PinholeCamera camera = make_camera(160, 120, 100.0, 8.0);  // shallow: ground from ~4 m to the horizon
+  const CameraImage image = make_image(camera, ego_pose(), solid(camera, {9, 9, 9}));
+  BevCanvasSpec spec = small_spec();
+  const Eigen::Vector3d centre = (image.city_SE3_camera()).translation();
+  auto farthest = [&](double max_range) {
+    OrthoOptions o = options(OrthoMode::raycast);
+    o.max_range_m = max_range;
+    const ImageHits hits = cast_image(scene, image, nullptr, o, spec, nullptr);
+    const BevCanvas canvas(centre.head<2>(), spec);
+    double far = 0.0;
+    for (std::size_t k = 0; k + 1 < hits.rows.size(); ++k)
+      for (std::uint32_t s = hits.rows[k]; s < hits.rows[k + 1]; ++s) {
+        const Eigen::Vector2i px = lattice_to_pixel(canvas, hits.samples[s].gcol, hits.grow0 + static_cast<int>(k));
+        const Eigen::Vector2d xy = canvas.pixel_centre_to_city(px.x(), px.y());
+        far = std::max(far, std::hypot((xy - centre.head<2>()).norm(), 1.5));
+      }
+    return far;
+  };
+  const double far25 = farthest(25.0);
+  EXPECT_LE(far25, 25.0 + 0.03);  // half a BEV pixel diagonal of slack
+  EXPECT_GT(far25, 24.0);
+  EXPECT_GT(farthest(60.0), 40.0);
+}
+
+TEST(OrthoRaycast, MaskedPixelsNeverContribute) {
+  const TriangleMesh mesh = flat_ground();
+  const EmbreeScene scene(mesh);
+  const PinholeCamera camera = make_camera();
+  cv::Mat rgb = solid(camera, {255, 0, 0});
+  cv::Mat mask(camera.height(), camera.width(), CV_8U, cv::Scalar(0));
+  rgb.rowRange(80, 120).setTo(cv::Scalar(0, 0, 255));  // the "ego body": blue
+  mask.rowRange(80, 120).setTo(cv::Scalar(255));
+  CameraImage image = make_image(camera, ego_pose(), rgb);
+  image.mask = mask;
+  CastStats stats;
+  const ImageHits hits = cast_image(scene, image, nullptr, options(OrthoMode::raycast), small_spec(), &stats);
+  EXPECT_EQ(stats.masked, 40u * 160u);
+  EXPECT_EQ(stats.rays, 80u * 160u);
+  ASSERT_FALSE(hits.samples.empty());
+  for (const HitSample& s : hits.samples) EXPECT_EQ(s.rgb[2], 0) << "a masked (blue) pixel contributed";
+}
+
+TEST(OrthoRaycast, HitListHasOneSamplePerCellSortedByRow) {
+  const TriangleMesh mesh = flat_ground();
+  const EmbreeScene scene(mesh);
+  const PinholeCamera camera = make_camera(320, 240, 400.0, 60.0);  // steep and sharp: many pixels per cell
+  const CameraImage image = make_image(camera, ego_pose(), quadrants(camera));
+  CastStats stats;
+  const ImageHits hits = cast_image(scene, image, nullptr, options(OrthoMode::raycast), small_spec(), &stats);
+  EXPECT_GT(stats.hits, hits.samples.size());  // de-duplicated
+  EXPECT_EQ(stats.cells, hits.samples.size());
+  ASSERT_EQ(hits.rows.back(), hits.samples.size());
+  for (std::size_t k = 0; k + 1 < hits.rows.size(); ++k)
+    for (std::uint32_t s = hits.rows[k] + 1; s < hits.rows[k + 1]; ++s)
+      EXPECT_LT(hits.samples[s - 1].gcol, hits.samples[s].gcol);
+}
+
+TEST(OrthoRaycast, LatticeCellsAgreeBetweenCanvases) {
+  const BevCanvasSpec spec = small_spec();
+  const BevCanvas a(Eigen::Vector2d(5000.31, 2000.77), spec), b(Eigen::Vector2d(5003.02, 1998.5), spec);
+  const Eigen::Vector2d p(5001.234, 2000.111);
+  const Eigen::Vector2i cell = lattice_cell(a, p);
+  const Eigen::Vector2i pb = lattice_to_pixel(b, cell.x(), cell.y());
+  const cv::Point direct = BevCanvas::pixel_index(b.city_to_pixel(p));
+  EXPECT_EQ(pb.x(), direct.x);
+  EXPECT_EQ(pb.y(), direct.y);
+}
+
+}  // namespace
+}  // namespace tbv
