@@ -51,6 +51,19 @@ sim:
     haze_distance_m: 900.0
     # Paint the ego-vehicle body (TbV mask polygons) into front-centre and the two rear cameras.
     draw_body: true
+    # Ground colours come from a lazily filled, tiled, mip-mapped cache of the world texture
+    # (texels = color_at at the texel centre with the texel size as footprint; trilinear
+    # sampling by the pixel's ground footprint). false = color_at per pixel (same scene, ~2x
+    # slower). The truth (truth.json world_texture) is the analytic texture either way.
+    texture_cache: true
+    # Finest texel (level 0); each of the levels is 2x coarser (0.01 m x 8 levels: 1 cm .. 1.28 m).
+    texture_cache_texel_m: 0.01
+    texture_cache_levels: 8
+    # Memory budget; beyond it tiles are computed privately per task (slower, identical images).
+    texture_cache_max_mb: 768
+    # Camera images are rendered in time windows of this length; tiles no image of the last two
+    # windows used are dropped (a dropped tile is refilled identically if seen again).
+    texture_cache_window_s: 1.0
   texture:
     # Painted line widths: single lines and each line of a double mark.
     line_width_m: 0.15

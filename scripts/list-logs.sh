@@ -18,9 +18,8 @@ is_log() {
 emit() {
   local d
   for d in "$@"; do
-    [[ -d "$d" ]] && is_log "$d" && printf '%s\t%s\n' "$(basename "$d")" "$(cd "$d" && pwd -P)"
+    if [[ -d "$d" ]] && is_log "$d"; then printf '%s\t%s\n' "$(basename "$d")" "$(cd "$d" && pwd -P)"; fi
   done
-  return 0
 }
 
 {
@@ -38,7 +37,7 @@ emit() {
       shopt -s nullglob
       emit "$src"/*/
       for split in train val test; do
-        [[ -d "$src/$split" ]] && emit "$src/$split"/*/
+        if [[ -d "$src/$split" ]]; then emit "$src/$split"/*/; fi
       done
     fi
   else

@@ -18,7 +18,7 @@ key=$({
     id=$(basename "${d%/}")
     echo "log $id $(dirname "${d%/}")"
     for s in "$out/$id"/.tbv/*.stamp; do
-      [[ -f "$s" ]] && echo "stamp ${s##*/} $(sha256sum < "$s" | cut -d' ' -f1)"
+      if [[ -f "$s" ]]; then echo "stamp ${s##*/} $(sha256sum < "$s" | cut -d' ' -f1)"; fi
     done
   done
 } | sha256sum | cut -d' ' -f1)

@@ -22,12 +22,11 @@ std::uint64_t mix(std::uint64_t x) {
   return x ^ (x >> 31);
 }
 
-/// Approximately standard-normal value from a hash (sum of three uniforms, rescaled).
-float hashed_gaussian(std::uint64_t h) {
-  const float a = static_cast<float>(h & 0xFFFFF) / 1048576.0f;
-  const float b = static_cast<float>((h >> 20) & 0xFFFFF) / 1048576.0f;
-  const float c = static_cast<float>((h >> 40) & 0xFFFFF) / 1048576.0f;
-  return (a + b + c - 1.5f) * 2.0f;
+/// Approximately standard-normal value from the low 21 bits of a hash (sum of three 7-bit
+/// uniforms at their bin centres, rescaled to unit variance).
+float hashed_gaussian21(std::uint64_t h) {
+  const auto sum = static_cast<float>((h & 127) + ((h >> 7) & 127) + ((h >> 14) & 127));
+  return ((sum + 1.5f) / 128.0f - 1.5f) * 2.0f;
 }
 
 Rgb sky_color(const Eigen::Vector3d& dir_city, const CameraRenderOptions& o) {
@@ -78,10 +77,20 @@ cv::Mat render_with(const SimScene& scene, const SimCamera& cam, const SE3& city
   const SE3 city_SE3_cam = city_SE3_ego * cam.ego_SE3_cam;
   const Eigen::Matrix3d R = city_SE3_cam.rotation();
   const Eigen::Vector3d origin = city_SE3_cam.translation();
-  const Eigen::Vector3d sun = o.sun_direction.normalized();
+  const Eigen::Vector3f sun = o.sun_direction.normalized().cast<float>();
   Rgb gain;
   for (int c = 0; c < 3; ++c)
     gain[c] = static_cast<float>(1.0 + o.gain_jitter * (static_cast<double>(mix(noise_seed + 17 + c) % 20001) / 10000.0 - 1.0));
+
+  // Camera-frame ray direction (a_u, b_v, 1) per column and row; the city direction is
+  // a_u R.col(0) + b_v R.col(1) + R.col(2), of length sqrt(a_u^2 + b_v^2 + 1) (R is a rotation).
+  std::vector<double> a_col(static_cast<std::size_t>(W)), b_row(static_cast<std::size_t>(H));
+  for (int u = 0; u < W; ++u) a_col[static_cast<std::size_t>(u)] = (u + 0.5 - cam.cx) / cam.fx;
+  for (int v = 0; v < H; ++v) b_row[static_cast<std::size_t>(v)] = (v + 0.5 - cam.cy) / cam.fy;
+  const Eigen::Vector3d r0 = R.col(0), r1 = R.col(1), r2 = R.col(2);
+  const auto noise_sigma = static_cast<float>(o.noise_sigma);
+  const double inv_fx = 1.0 / cam.fx;
+  const float inv_haze = static_cast<float>(1.0 / o.haze_distance_m);
 
   const int tiles_x = (W + kTile - 1) / kTile, tiles_y = (H + kTile - 1) / kTile;
   tbb::parallel_for(tbb::blocked_range<int>(0, tiles_x * tiles_y), [&](const tbb::blocked_range<int>& range) {
@@ -90,42 +99,49 @@ cv::Mat render_with(const SimScene& scene, const SimCamera& cam, const SE3& city
       const int tx = (tile % tiles_x) * kTile, ty = (tile / tiles_x) * kTile;
       for (int py = ty; py < ty + kTile; py += 4)
         for (int px = tx; px < tx + kTile; px += 4) {
-          Eigen::Vector3d dirs[16];
+          alignas(64) float dx[16], dy[16], dz[16];
           bool valid[16];
-          RayHit hits[16];
+          SimScene::Hits16 hits;
           for (int i = 0; i < 16; ++i) {
-            const int u = px + i % 4, v = py + i / 4;
-            valid[i] = u < W && v < H && body.at<std::uint8_t>(std::min(v, H - 1), std::min(u, W - 1)) == 0;
-            const Eigen::Vector3d d_cam((u + 0.5 - cam.cx) / cam.fx, (v + 0.5 - cam.cy) / cam.fy, 1.0);
-            dirs[i] = (R * d_cam).normalized();
+            const int u = std::min(px + i % 4, W - 1), v = std::min(py + i / 4, H - 1);
+            valid[i] = px + i % 4 < W && py + i / 4 < H && body.at<std::uint8_t>(v, u) == 0;
+            const double a = a_col[static_cast<std::size_t>(u)], b = b_row[static_cast<std::size_t>(v)];
+            const Eigen::Vector3d d = (a * r0 + b * r1 + r2) * (1.0 / std::sqrt(a * a + b * b + 1.0));
+            dx[i] = static_cast<float>(d.x());
+            dy[i] = static_cast<float>(d.y());
+            dz[i] = static_cast<float>(d.z());
           }
-          scene.cast16(origin, dirs, valid, o.max_range_m, hits);
+          scene.cast16(origin, dx, dy, dz, valid, static_cast<float>(o.max_range_m), hits);
           for (int i = 0; i < 16; ++i) {
             const int u = px + i % 4, v = py + i / 4;
             if (u >= W || v >= H) continue;
             Rgb c;
             if (!valid[i]) {
               c = o.body_color * static_cast<float>(1.0 - 0.15 * (v - H * 0.8) / (H * 0.2));
-            } else if (!hits[i].hit) {
-              c = sky_color(dirs[i], o);
+            } else if (!hits.hit[i]) {
+              c = sky_color(Eigen::Vector3d(dx[i], dy[i], dz[i]), o);
             } else {
-              const RayHit& h = hits[i];
-              const double shade = 0.78 + 0.22 * std::max(0.0, h.normal.dot(sun));
-              if (h.box >= 0) {
-                c = scene.boxes()[static_cast<std::size_t>(h.box)].color * static_cast<float>(0.55 + 0.45 * std::max(0.0, h.normal.dot(sun)));
+              const float lit = std::max(0.0f, hits.nx[i] * sun.x() + hits.ny[i] * sun.y() + hits.nz[i] * sun.z());
+              const float t = hits.t[i];
+              if (hits.box[i] >= 0) {
+                c = scene.boxes()[static_cast<std::size_t>(hits.box[i])].color * (0.55f + 0.45f * lit);
               } else {
-                const double cos_inc = std::max(std::abs(h.normal.dot(dirs[i])), 0.1);
-                const double footprint = h.t / cam.fx / cos_inc;
-                c = ground(h.point.x(), h.point.y(), footprint) * static_cast<float>(shade);
+                const float cos_inc =
+                    std::max(std::abs(hits.nx[i] * dx[i] + hits.ny[i] * dy[i] + hits.nz[i] * dz[i]), 0.1f);
+                const double x = origin.x() + static_cast<double>(dx[i]) * t;
+                const double y = origin.y() + static_cast<double>(dy[i]) * t;
+                c = ground(x, y, t * inv_fx / cos_inc) * (0.78f + 0.22f * lit);
               }
-              const float haze = static_cast<float>(1.0 - std::exp(-h.t / o.haze_distance_m));
+              const float haze = 1.0f - std::exp(-t * inv_haze);
               c = c + (o.sky_horizon - c) * haze;
             }
+            // One 64-bit hash per pixel: 3 channels x 3 seven-bit uniforms.
             const std::uint64_t ph = mix(noise_seed ^ (static_cast<std::uint64_t>(v) * static_cast<std::uint64_t>(W) + static_cast<std::uint64_t>(u)));
             auto* out = image.ptr<std::uint8_t>(v) + 3 * u;
             for (int ch = 0; ch < 3; ++ch) {
-              const float noisy = c[ch] * gain[ch] + static_cast<float>(o.noise_sigma) * hashed_gaussian(mix(ph + ch));
-              out[ch] = static_cast<std::uint8_t>(std::clamp(std::lround(noisy), 0L, 255L));
+              const float noisy = c[ch] * gain[ch] + noise_sigma * hashed_gaussian21(ph >> (21 * ch));
+              // Round half up after clamping (non-negative, so no libm call is needed).
+              out[ch] = static_cast<std::uint8_t>(std::clamp(noisy, 0.0f, 255.0f) + 0.5f);
             }
           }
         }
@@ -137,6 +153,7 @@ cv::Mat render_with(const SimScene& scene, const SimCamera& cam, const SE3& city
 
 /// Ground colours from the cache; owns the task's cursor.
 struct CachedGround {
+  explicit CachedGround(const TextureCache& c) : cache(c) {}
   const TextureCache& cache;
   TextureCache::Cursor cursor;
   Rgb operator()(double x, double y, double footprint) { return cache.sample(x, y, footprint, cursor); }
@@ -153,7 +170,7 @@ cv::Mat render_camera(const SimScene& scene, const WorldTexture& texture, const 
 
 cv::Mat render_camera(const SimScene& scene, const TextureCache& cache, const SimCamera& cam,
                       const SE3& city_SE3_ego, const CameraRenderOptions& o, std::uint64_t noise_seed) {
-  return render_with(scene, cam, city_SE3_ego, o, noise_seed, [&cache] { return CachedGround{cache}; });
+  return render_with(scene, cam, city_SE3_ego, o, noise_seed, [&cache] { return CachedGround(cache); });
 }
 
 }  // namespace tbv::sim

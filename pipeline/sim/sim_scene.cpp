@@ -170,4 +170,44 @@ void SimScene::cast16(const Eigen::Vector3d& origin, const Eigen::Vector3d* dirs
                        : RayHit{};
 }
 
+void SimScene::cast16(const Eigen::Vector3d& origin, const float* dir_x, const float* dir_y, const float* dir_z,
+                      const bool* valid, float t_far, Hits16& hits) const {
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
+  alignas(64) RTCRayHit16 rh;
+  alignas(64) int mask[16];
+  const Eigen::Vector3f o = (origin - origin_).cast<float>();
+  for (int i = 0; i < 16; ++i) {
+    mask[i] = valid[i] ? -1 : 0;
+    rh.ray.org_x[i] = o.x();
+    rh.ray.org_y[i] = o.y();
+    rh.ray.org_z[i] = o.z();
+    rh.ray.dir_x[i] = dir_x[i];
+    rh.ray.dir_y[i] = dir_y[i];
+    rh.ray.dir_z[i] = dir_z[i];
+    rh.ray.tnear[i] = 0.0f;
+    rh.ray.tfar[i] = t_far;
+    rh.ray.time[i] = 0.0f;
+    rh.ray.mask[i] = 0xFFFFFFFFu;
+    rh.ray.id[i] = static_cast<unsigned>(i);
+    rh.ray.flags[i] = 0;
+    rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
+    rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
+  }
+  rtcIntersect16(mask, scene_, &ctx, &rh);
+  for (int i = 0; i < 16; ++i) {
+    hits.hit[i] = valid[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
+    hits.t[i] = rh.ray.tfar[i];
+    const float gx = rh.hit.Ng_x[i], gy = rh.hit.Ng_y[i], gz = rh.hit.Ng_z[i];
+    const float len = std::sqrt(gx * gx + gy * gy + gz * gz);
+    // Facing the origin: flip when the normal points along the ray.
+    const float s = (gx * dir_x[i] + gy * dir_y[i] + gz * dir_z[i] > 0 ? -1.0f : 1.0f) / (len > 0 ? len : 1.0f);
+    hits.nx[i] = gx * s;
+    hits.ny[i] = gy * s;
+    hits.nz[i] = gz * s;
+    hits.box[i] = rh.hit.geomID[i] == box_geom_ ? static_cast<int>(rh.hit.primID[i] / 12) : -1;
+  }
+}
+
 }  // namespace tbv::sim

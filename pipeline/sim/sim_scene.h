@@ -37,6 +37,20 @@ class SimScene {
   void cast16(const Eigen::Vector3d& origin, const Eigen::Vector3d* unit_dirs, const bool* valid,
               double t_far, RayHit* hits) const;
 
+  /// Compact results of a 16-ray packet for the camera renderer: distance, unit geometric
+  /// normal facing the ray origin, box index (-1 = ground), hit flag.
+  struct Hits16 {
+    alignas(64) float t[16];
+    alignas(64) float nx[16];
+    alignas(64) float ny[16];
+    alignas(64) float nz[16];
+    int box[16];
+    bool hit[16];
+  };
+  /// Same rays as cast16, unit directions given per component; `valid[i]` false skips ray i.
+  void cast16(const Eigen::Vector3d& origin, const float* dir_x, const float* dir_y, const float* dir_z,
+              const bool* valid, float t_far, Hits16& hits) const;
+
   const std::vector<SimBox>& boxes() const { return boxes_; }
   const Eigen::Vector3d& local_origin() const { return origin_; }
   std::size_t ground_triangles() const { return ground_triangles_; }

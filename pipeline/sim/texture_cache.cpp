@@ -3,6 +3,9 @@
 #include <algorithm>
 #include <bit>
 #include <cmath>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "core/error.h"
 
@@ -11,6 +14,7 @@ namespace tbv::sim {
 namespace {
 
 constexpr float kFixedScale = 64.0f;  // texels are stored as uint16 in 1/64 grey levels
+constexpr std::size_t kChannels = 4;    // RGB + pad: one 8-byte load per texel
 constexpr std::int64_t kCoordOffset = std::int64_t{1} << 29;  // tile indices are biased into 30 bits
 
 std::uint64_t tile_key(int level, std::int64_t tx, std::int64_t ty) {
@@ -24,7 +28,7 @@ struct TextureCache::Tile {
   std::uint64_t key = 0;
   std::atomic<int> ready{0};                 // 0 while its filler works, then 1
   std::atomic<std::uint32_t> last_epoch{0};  // for evict_unused_before
-  std::vector<std::uint16_t> rgb;            // (T + 1)^2 texels, row-major by y, 3 channels
+  std::vector<std::uint16_t> rgb;            // (T + 1)^2 texels, row-major by y, RGB + 1 pad
 };
 
 TextureCache::Cursor::Cursor() { key_.fill(~std::uint64_t{0}); }
@@ -41,6 +45,8 @@ TextureCache::TextureCache(const WorldTexture& texture, TextureCacheOptions opti
     texel_m_.push_back(std::ldexp(o_.level0_texel_m, l));
     inv_texel_m_.push_back(1.0 / texel_m_.back());
   }
+  lod_scale_ = inv_texel_m_[0] * std::exp2(o_.lod_bias);
+  shift_ = std::countr_zero(static_cast<unsigned>(o_.tile_texels));
   max_tiles_ = std::max<std::size_t>(1, o_.max_bytes / tile_bytes());
   // At most half full, so linear probing stays short and always finds a free slot.
   slots_ = std::vector<std::atomic<Tile*>>(std::bit_ceil(2 * max_tiles_ + 1));
@@ -52,14 +58,14 @@ TextureCache::~TextureCache() {
 
 std::size_t TextureCache::tile_bytes() const {
   const auto n = static_cast<std::size_t>(o_.tile_texels + 1);
-  return sizeof(Tile) + n * n * 3 * sizeof(std::uint16_t);
+  return sizeof(Tile) + n * n * kChannels * sizeof(std::uint16_t);
 }
 
 std::unique_ptr<TextureCache::Tile> TextureCache::new_tile(std::uint64_t key) const {
   auto t = std::make_unique<Tile>();
   t->key = key;
   const auto n = static_cast<std::size_t>(o_.tile_texels + 1);
-  t->rgb.resize(n * n * 3);
+  t->rgb.resize(n * n * kChannels);
   return t;
 }
 
@@ -69,11 +75,12 @@ void TextureCache::fill(Tile& t, int level, std::int64_t tx, std::int64_t ty) co
   std::uint16_t* out = t.rgb.data();
   for (int j = 0; j <= T; ++j) {
     const double y = (static_cast<double>(ty * T + j) + 0.5) * s;
-    for (int i = 0; i <= T; ++i, out += 3) {
+    for (int i = 0; i <= T; ++i, out += kChannels) {
       const double x = (static_cast<double>(tx * T + i) + 0.5) * s;
       const Rgb c = texture_.color_at(x, y, s);
       for (int ch = 0; ch < 3; ++ch)
         out[ch] = static_cast<std::uint16_t>(std::lround(std::clamp(c[ch] * kFixedScale, 0.0f, 65535.0f)));
+      out[3] = 0;
     }
   }
   filled_.fetch_add(1, std::memory_order_relaxed);
@@ -136,12 +143,12 @@ const TextureCache::Tile& TextureCache::tile(int level, std::int64_t tx, std::in
 }
 
 Rgb TextureCache::texel(int level, std::int64_t i, std::int64_t j, Cursor& cursor) const {
-  const int shift = std::countr_zero(static_cast<unsigned>(o_.tile_texels));
+  const int shift = shift_;
   const std::int64_t tx = i >> shift, ty = j >> shift;  // arithmetic shift = floor division
   const Tile& t = tile(level, tx, ty, cursor);
   const auto li = static_cast<std::size_t>(i - (tx << shift)), lj = static_cast<std::size_t>(j - (ty << shift));
-  const std::uint16_t* p = t.rgb.data() + 3 * (lj * static_cast<std::size_t>(o_.tile_texels + 1) + li);
-  return Rgb(p[0], p[1], p[2]) / kFixedScale;
+  const std::uint16_t* p = t.rgb.data() + kChannels * (lj * static_cast<std::size_t>(o_.tile_texels + 1) + li);
+  return Rgb(p[0], p[1], p[2]) * (1.0f / kFixedScale);
 }
 
 Rgb TextureCache::sample_level(int level, double x, double y, Cursor& cursor) const {
@@ -150,31 +157,50 @@ Rgb TextureCache::sample_level(int level, double x, double y, Cursor& cursor) co
   const double fu = std::floor(u), fv = std::floor(v);
   const auto i = static_cast<std::int64_t>(fu), j = static_cast<std::int64_t>(fv);
   const auto a = static_cast<float>(u - fu), b = static_cast<float>(v - fv);
-  const int shift = std::countr_zero(static_cast<unsigned>(o_.tile_texels));
+  const int shift = shift_;
   const std::int64_t tx = i >> shift, ty = j >> shift;
   const Tile& t = tile(level, tx, ty, cursor);
   // The apron column/row (index T) holds the next tile's first texels, so (i + 1, j + 1)
   // always lies in the same tile.
-  const auto stride = static_cast<std::size_t>(o_.tile_texels + 1) * 3;
+  const auto stride = static_cast<std::size_t>(o_.tile_texels + 1) * kChannels;
   const std::uint16_t* p = t.rgb.data() + static_cast<std::size_t>(j - (ty << shift)) * stride +
-                           3 * static_cast<std::size_t>(i - (tx << shift));
+                           kChannels * static_cast<std::size_t>(i - (tx << shift));
   const std::uint16_t* q = p + stride;
+#if defined(__SSE2__)
+  // All four channels at once (the same arithmetic per channel as the scalar path).
+  const __m128i zero = _mm_setzero_si128();
+  auto load = [&](const std::uint16_t* texel) {
+    return _mm_cvtepi32_ps(_mm_unpacklo_epi16(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(texel)), zero));
+  };
+  const __m128 va = _mm_set1_ps(a), vb = _mm_set1_ps(b);
+  const __m128 p0 = load(p), p1 = load(p + kChannels), q0 = load(q), q1 = load(q + kChannels);
+  const __m128 top = _mm_add_ps(p0, _mm_mul_ps(_mm_sub_ps(p1, p0), va));
+  const __m128 bottom = _mm_add_ps(q0, _mm_mul_ps(_mm_sub_ps(q1, q0), va));
+  alignas(16) float out[4];
+  _mm_store_ps(out, _mm_mul_ps(_mm_add_ps(top, _mm_mul_ps(_mm_sub_ps(bottom, top), vb)), _mm_set1_ps(1.0f / kFixedScale)));
+  return Rgb(out[0], out[1], out[2]);
+#else
   Rgb c;
   for (int ch = 0; ch < 3; ++ch) {
-    const float top = p[ch] + (static_cast<float>(p[3 + ch]) - p[ch]) * a;
-    const float bottom = q[ch] + (static_cast<float>(q[3 + ch]) - q[ch]) * a;
-    c[ch] = top + (bottom - top) * b;
+    const float top = p[ch] + (static_cast<float>(p[kChannels + ch]) - p[ch]) * a;
+    const float bottom = q[ch] + (static_cast<float>(q[kChannels + ch]) - q[ch]) * a;
+    c[ch] = (top + (bottom - top) * b) * (1.0f / kFixedScale);
   }
-  return c / kFixedScale;
+  return c;
+#endif
 }
 
 Rgb TextureCache::sample(double x, double y, double footprint_m, Cursor& cursor) const {
-  const double lod = std::log2(std::max(footprint_m, 1e-9) * inv_texel_m_[0]) + o_.lod_bias;
-  if (lod <= 0) return sample_level(0, x, y, cursor);
+  // Level of detail from the binary exponent of the biased footprint in level-0 texels; the
+  // blend weight is linear in the footprint within the octave (0 at 2^l, 1 at 2^(l+1)), which
+  // is continuous across octaves and needs no log2.
+  const double scaled = footprint_m * lod_scale_;
+  if (!(scaled > 1.0)) return sample_level(0, x, y, cursor);
+  const auto bits = std::bit_cast<std::uint64_t>(scaled);
+  const int l = static_cast<int>((bits >> 52) & 0x7FF) - 1023;  // scaled in [2^l, 2^(l+1))
   const int top = o_.levels - 1;
-  if (lod >= top) return sample_level(top, x, y, cursor);
-  const int l = static_cast<int>(lod);
-  const auto w = static_cast<float>(lod - l);
+  if (l >= top) return sample_level(top, x, y, cursor);
+  const auto w = static_cast<float>(std::bit_cast<double>((bits & 0x000FFFFFFFFFFFFFull) | 0x3FF0000000000000ull) - 1.0);
   const Rgb fine = sample_level(l, x, y, cursor);
   const Rgb coarse = sample_level(l + 1, x, y, cursor);
   return fine + (coarse - fine) * w;

@@ -98,6 +98,8 @@ class TextureCache {
   TextureCacheOptions o_;
   std::vector<double> texel_m_;
   std::vector<double> inv_texel_m_;
+  double lod_scale_ = 1.0;  // footprint -> biased level-0 texels
+  int shift_ = 6;           // log2(tile_texels)
   std::size_t max_tiles_ = 0;
   std::uint32_t epoch_ = 0;
   mutable std::vector<std::atomic<Tile*>> slots_;  // open addressing, linear probing, never deleted concurrently

@@ -57,32 +57,10 @@ jobs_file=$slurm_dir/jobs.json
 
 # --- the log list
 
-list_dataset_root() {  # ROOT -> log dirs, sorted (splits first if the root has them)
-  local root split found_split=0
-  root=$(realpath -- "$1")
-  for split in train val test; do
-    if [[ -d "$root/$split" ]]; then
-      found_split=1
-      find "$root/$split" -mindepth 1 -maxdepth 1 -type d ! -name '.*' | LC_ALL=C sort
-    fi
-  done
-  if [[ $found_split -eq 0 ]]; then
-    find "$root" -mindepth 1 -maxdepth 1 -type d ! -name '.*' | LC_ALL=C sort
-  fi
-}
-
-read_list_file() {  # FILE -> absolute log dirs, in file order
-  local line
-  while IFS= read -r line || [[ -n "$line" ]]; do
-    line=${line%$'\r'}
-    [[ "$line" =~ ^[[:space:]]*(#|$) ]] && continue
-    [[ -d "$line" ]] || die "$1: '$line' is not a directory"
-    realpath -- "$line"
-  done <"$1"
-}
-
+# The one log lister of the project (scripts/list-logs.sh): a dataset root (flat, or with
+# train/val/test) or a list file, simulator ground-truth folders excluded.
 build_log_list() {
-  if [[ -d "$logs_source" ]]; then list_dataset_root "$logs_source"; else read_list_file "$logs_source"; fi
+  "$repo_root/scripts/list-logs.sh" "$logs_source" || die "cannot list the logs of '$logs_source'"
 }
 
 # --- cluster facts and commands

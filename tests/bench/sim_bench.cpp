@@ -81,18 +81,20 @@ void render_analytic(benchmark::State& state, const char* camera) {
   World& w = world();
   const auto* cam = w.rig.find_camera(camera);
   int frame = 0;
+  double total_ms = 0;
   for (auto _ : state) {
+    const auto t0 = std::chrono::steady_clock::now();
     auto img = tbv::sim::render_camera(w.scene, w.texture, *cam, w.pose(frame++ % kFramesPerDrive), {}, 1);
     benchmark::DoNotOptimize(img.data);
+    total_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
   }
-  state.counters["ms_per_image"] = benchmark::Counter(1e-3 * static_cast<double>(state.iterations()),
-                                                      benchmark::Counter::kIsRate | benchmark::Counter::kInvert);
+  state.counters["ms_per_image"] = total_ms / static_cast<double>(state.iterations());
 }
 
 void BM_RenderFrontCenterAnalytic(benchmark::State& s) { render_analytic(s, "ring_front_center"); }
 void BM_RenderSideLeftAnalytic(benchmark::State& s) { render_analytic(s, "ring_side_left"); }
-// 240 timestamps = two full drives, so cold and warm tiles are both counted.
-BENCHMARK(BM_RingDriveCached)->Unit(benchmark::kMillisecond)->Iterations(2 * kFramesPerDrive)->UseRealTime();
+// 120 timestamps = one full 6 s drive from an empty cache (840 images, like a default log).
+BENCHMARK(BM_RingDriveCached)->Unit(benchmark::kMillisecond)->Iterations(kFramesPerDrive)->UseRealTime();
 BENCHMARK(BM_RenderFrontCenterAnalytic)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RenderSideLeftAnalytic)->Unit(benchmark::kMillisecond)->UseRealTime();
 

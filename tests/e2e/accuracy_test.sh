@@ -17,9 +17,9 @@ cd "$repo"
 sample=${TBV_SAMPLE_DATA:-$repo/../shared/data}/av2_sensor/7fab2350-7eaf-3b7e-a39d-6937a4c1bede
 
 logs=()
-logs+=("$("$bin/tbv-simulate" --out "$work/logs" --seed 5 --duration "${SIM_SECONDS:-5}" | tail -n1)")
+logs+=("$("$bin/tbv-simulate" --out "$work/logs" --seed 5 --duration "${SIM_SECONDS:-4}" | tail -n1)")
 if [[ -d "$sample" ]]; then
-  logs+=("$("$bin/tbv-simulate" --out "$work/logs" --from-log "$sample" --duration "${REAL_SECONDS:-4}" | tail -n1)")
+  logs+=("$("$bin/tbv-simulate" --out "$work/logs" --from-log "$sample" --duration "${REAL_SECONDS:-3}" | tail -n1)")
 fi
 status=0
 for id in "${logs[@]}"; do

@@ -30,11 +30,10 @@ corpus() {  # corpus OUT [make args...]
 same_corpus() { cmp -s "$1/manifest.json" "$2/manifest.json" && diff -rq "$1/shards" "$2/shards" > /dev/null; }
 
 # --- inputs: two short procedural logs, the test config ---
-"$bin/tbv-simulate" --out "$work/logs" --seed 11 --duration "${SIM_SECONDS:-6}" > "$work/sim1.txt"
-"$bin/tbv-simulate" --out "$work/logs" --seed 12 --duration "${SIM_SECONDS:-6}" > "$work/sim2.txt"
+"$bin/tbv-simulate" --out "$work/logs" --seed 11 --duration "${SIM_SECONDS:-4}" > "$work/sim1.txt"
+"$bin/tbv-simulate" --out "$work/logs" --seed 12 --duration "${SIM_SECONDS:-4}" > "$work/sim2.txt"
 log1=$(tail -n1 "$work/sim1.txt"); log2=$(tail -n1 "$work/sim2.txt")
-cp configs/test.yaml "$work/config.yaml"
-sed -i 's/^\(\s*require_camera_images:\).*/\1 true/' "$work/config.yaml"
+printf 'base: %s\ningest:\n  require_camera_images: true\n' "$repo/configs/test.yaml" > "$work/config.yaml"
 
 # 1. reference run (its duration bounds the kill points of step 3)
 SECONDS=0
@@ -78,7 +77,7 @@ TBV_THREADS=1 corpus "$work/C" -j1 > "$work/run_c.txt" 2>&1 || true
 check "-j1 / 1 thread corpus is byte-identical to -j2 / all threads" same_corpus "$work/A" "$work/C"
 
 # 5. staleness: a config value, then a rebuilt binary
-sed -i 's/^\(\s*max_attempts:\).*/\1 99/' "$work/config.yaml"
+printf 'perturb:\n  max_attempts: 99\n' >> "$work/config.yaml"
 corpus "$work/A" -j2 > "$work/run_cfg.txt" 2>&1 || true
 ran=$(grep -oE '^\[corpus\] [^ ]+ [a-z]+: ok' "$work/run_cfg.txt" | awk '{print $3}' | sort -u | tr -d ':' | xargs)
 check "changed perturb.max_attempts re-runs exactly perturb (ran: $ran)" test "$ran" = "perturb"

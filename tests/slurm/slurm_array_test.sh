@@ -69,7 +69,7 @@ trap cleanup EXIT
 make_fixtures() {
   local log
   for log in train/log_a train/log_b train/log_c val/log_d val/log_e test/log_f; do
-    mkdir -p "$work/dataset/$log"
+    mkdir -p "$work/dataset/$log/calibration"  # what scripts/list-logs.sh recognises as a log
   done
   echo "# test config" >"$work/config.yaml"
   mkdir -p "$work/bin"

@@ -9,6 +9,7 @@
 #include "sim/procedural_town.h"
 #include "sim/sensor_rig.h"
 #include "sim/sim_scene.h"
+#include "sim/texture_cache.h"
 #include "sim/world_texture.h"
 
 namespace tbv::sim {
@@ -54,22 +55,28 @@ TEST(SimCamera, PaintedSquareCentroidLandsOnItsPinholeProjection) {
   const WorldTexture tex(tp, {}, paint);
   const SensorRig rig = procedural_rig();
   const SimCamera& cam = *rig.find_camera("ring_front_center");
-  const cv::Mat img = render_camera(scene, tex, cam, pose, clean_render(), 0);
-  // Intensity-weighted centroid of the bright pixels (pixel centres at u + 0.5).
-  double su = 0, sv = 0, sw = 0;
-  for (int v = 0; v < img.rows; ++v)
-    for (int u = 0; u < img.cols; ++u) {
-      const double w = img.at<cv::Vec3b>(v, u)[0];
-      if (w < 20) continue;
-      su += w * (u + 0.5);
-      sv += w * (v + 0.5);
-      sw += w;
-    }
-  ASSERT_GT(sw, 255.0 * 20);
-  double u_exp = 0, v_exp = 0;
-  ASSERT_TRUE(cam.project_ego(pose.inverse() * centre_city, u_exp, v_exp));
-  EXPECT_NEAR(su / sw, u_exp, 0.35);
-  EXPECT_NEAR(sv / sw, v_exp, 0.35);
+  // Both ground paths: analytic per pixel and the pre-filtered texture cache tbv-simulate uses.
+  const TextureCache cache(tex);
+  for (const bool cached : {false, true}) {
+    SCOPED_TRACE(cached ? "texture cache" : "analytic");
+    const cv::Mat img = cached ? render_camera(scene, cache, cam, pose, clean_render(), 0)
+                               : render_camera(scene, tex, cam, pose, clean_render(), 0);
+    // Intensity-weighted centroid of the bright pixels (pixel centres at u + 0.5).
+    double su = 0, sv = 0, sw = 0;
+    for (int v = 0; v < img.rows; ++v)
+      for (int u = 0; u < img.cols; ++u) {
+        const double w = img.at<cv::Vec3b>(v, u)[0];
+        if (w < 20) continue;
+        su += w * (u + 0.5);
+        sv += w * (v + 0.5);
+        sw += w;
+      }
+    ASSERT_GT(sw, 255.0 * 20);
+    double u_exp = 0, v_exp = 0;
+    ASSERT_TRUE(cam.project_ego(pose.inverse() * centre_city, u_exp, v_exp));
+    EXPECT_NEAR(su / sw, u_exp, 0.35);
+    EXPECT_NEAR(sv / sw, v_exp, 0.35);
+  }
   // The principal point is not the image centre: a pipeline using W/2, H/2 would be off.
   EXPECT_GT(std::abs(cam.cx - cam.width / 2.0) + std::abs(cam.cy - cam.height / 2.0), 5.0);
 }

@@ -91,7 +91,7 @@ TEST_F(TextureCacheTest, ResultsDoNotDependOnEvictionBudgetOrThreads) {
     TextureCache::Cursor cursor;
     for (std::size_t k = 0; k < pts.size(); ++k) expect[k] = reference.sample(pts[k].x(), pts[k].y(), pts[k].z(), cursor);
   }
-  // A cache too small to hold anything computes every tile privately.
+  // A cache with room for one tile computes nearly every tile privately.
   TextureCacheOptions tiny;
   tiny.max_bytes = 1;
   const TextureCache scratch_only(*texture_, tiny);
@@ -117,7 +117,7 @@ TEST_F(TextureCacheTest, ResultsDoNotDependOnEvictionBudgetOrThreads) {
     ASSERT_EQ(evicting.sample(pts[k].x(), pts[k].y(), pts[k].z(), *c2), expect[k]) << k;
     ASSERT_EQ(concurrent[k], expect[k]) << k;
   }
-  EXPECT_EQ(scratch_only.tile_count(), 0u);
+  EXPECT_LE(scratch_only.tile_count(), 1u);  // the budget never goes below one tile
   EXPECT_GT(scratch_only.tiles_filled(), reference.tiles_filled());
   EXPECT_GT(reference.tile_count(), 10u);
   EXPECT_EQ(reference.bytes(), reference.tile_count() * reference.tile_bytes());
