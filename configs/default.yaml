@@ -150,3 +150,39 @@ shard:
   max_samples_per_shard: 1000
   max_bytes_per_shard: 1000000000
   prefix: tbv
+
+egoview:
+  # The map in the front-centre camera with LiDAR-depth occlusion (tbv-method.md §6,
+  # docs/stages/egoview.md). Also reads bev.half_extent_m (the local map's lane range) and the
+  # perturb section (the six changes, as tbv-perturb).
+  camera: ring_front_center
+  # Geometry is clipped to z_cam >= near_plane_m (camera frame, metres) before projecting.
+  near_plane_m: 0.5
+  # Painted lines, on the ground in metres, so they shrink with distance (the reference draws
+  # 10 px for every line whatever the distance): every line, doubles included, is line_width_m
+  # wide; the two lines of a double mark sit +-double_line_offset_m from the boundary (TbV
+  # ego-view: +-0.19 m); dashes are dash_length_m on / dash_gap_m off (TbV ego-view: 1 m / 2 m).
+  line_width_m: 0.15
+  double_line_offset_m: 0.19
+  dash_length_m: 1.0
+  dash_gap_m: 2.0
+  crosswalk_stripe_m: 0.5     # nominal stripe length (ceil(L / 0.5) points, gray first)
+  boundary_samples: 100       # boundaries resampled by 2-D arc length before styling
+  # Tessellation: polygon triangles are subdivided until no edge exceeds max_edge_m, and line
+  # centrelines are densified to line_step_m, so projected interiors follow the ground raster.
+  max_edge_m: 1.5
+  line_step_m: 0.5
+  drivable_area_range_m: 100.0  # drivable area drawn within this l-inf box around the ego
+  # Occlusion: a map pixel at depth z and range d is drawn when z <= D + slack_m * d /
+  # max(d_max, slack_min_range_m), D the LiDAR depth map and d_max the largest range of the entity
+  # being drawn (TbV: 3 m and 30 m). Pixels without LiDAR support are not drawn unless
+  # draw_without_depth (the reference never draws them).
+  occlusion: true
+  slack_m: 3.0
+  slack_min_range_m: 30.0
+  draw_without_depth: false
+  # Gate of a synthetic change: its geometry densified to gate_spacing_m must have a sample that
+  # projects into the image and (gate_occlusion) passes the depth test. TbV tests only the raw
+  # vertices, without occlusion (gate_occlusion: false and a large spacing come closest).
+  gate_spacing_m: 0.10
+  gate_occlusion: true

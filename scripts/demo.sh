@@ -13,12 +13,12 @@ config=configs/demo.yaml
 sample_log=${TBV_SAMPLE_DATA:-../shared/data}/av2_sensor/7fab2350-7eaf-3b7e-a39d-6937a4c1bede
 
 mkdir -p "$out/logs"
-echo "== simulating a procedural town (${DEMO_SECONDS:-12} s of driving)"
-"$bin/tbv-simulate" --out "$out/logs" --seed 1 --duration "${DEMO_SECONDS:-12}" --changes "delete_crosswalk:1" \
+echo "== simulating a procedural town (${DEMO_SECONDS:-8} s of driving)"
+"$bin/tbv-simulate" --out "$out/logs" --seed 1 --duration "${DEMO_SECONDS:-8}" --changes "delete_crosswalk:1" \
   | tail -n1 > "$out/procedural_log_id.txt"
 if [[ -d "$sample_log" ]]; then
   echo "== simulating cameras and LiDAR on the real Argoverse log $(basename "$sample_log")"
-  "$bin/tbv-simulate" --out "$out/logs" --from-log "$sample_log" --duration "${DEMO_REAL_SECONDS:-8}" \
+  "$bin/tbv-simulate" --out "$out/logs" --from-log "$sample_log" --duration "${DEMO_REAL_SECONDS:-4}" \
     | tail -n1 > "$out/real_log_id.txt"
 fi
 

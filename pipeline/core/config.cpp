@@ -120,6 +120,12 @@ Config Config::from_yaml(std::string_view yaml_text, std::string origin) {
   return config;
 }
 
+double Config::positive_or(std::string_view dotted_key, double fallback) const {
+  const double value = get_or<double>(dotted_key, fallback);
+  TBV_CHECK(std::isfinite(value) && value > 0.0, origin_, "key '{}' must be > 0 (got {})", dotted_key, value);
+  return value;
+}
+
 bool Config::has(std::string_view dotted_key) const {
   const nlohmann::json* node = &root_;
   for (const auto& part : split_key(dotted_key)) {

@@ -35,6 +35,8 @@ class Config {
   T get_or(std::string_view dotted_key, T fallback) const {
     return has(dotted_key) ? get<T>(dotted_key) : fallback;
   }
+  /// A finite number > 0 at the key (fallback when absent); tbv::Error naming the key otherwise.
+  double positive_or(std::string_view dotted_key, double fallback) const;
   bool has(std::string_view dotted_key) const;
   const nlohmann::json& at(std::string_view dotted_key) const;
 

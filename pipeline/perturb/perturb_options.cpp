@@ -9,12 +9,6 @@
 namespace tbv {
 namespace {
 
-double positive(const Config& config, const char* key, double fallback) {
-  const double value = config.get_or<double>(key, fallback);
-  TBV_CHECK(std::isfinite(value) && value > 0.0, config.origin(), "key '{}' must be > 0 (got {})", key, value);
-  return value;
-}
-
 int at_least(const Config& config, const char* key, int fallback, int minimum) {
   const int value = config.get_or<int>(key, fallback);
   TBV_CHECK(value >= minimum && value <= 1'000'000, config.origin(), "key '{}' must be in {}..1000000 (got {})", key,
@@ -37,24 +31,24 @@ std::string_view to_string(BikeLaneStyle style) {
 
 PerturbOptions PerturbOptions::from_config(const Config& config) {
   PerturbOptions o;
-  o.nonfringe_m = positive(config, "perturb.fringe_m", o.nonfringe_m);
+  o.nonfringe_m = config.positive_or("perturb.fringe_m", o.nonfringe_m);
   o.walk_length = at_least(config, "perturb.walk_length", o.walk_length, 1);
   o.bike_lane_walk_length = at_least(config, "perturb.bike_lane_walk_length", o.bike_lane_walk_length, 1);
   o.max_attempts = at_least(config, "perturb.max_attempts", o.max_attempts, 1);
   o.crosswalk_intersection_weight =
-      positive(config, "perturb.crosswalk_intersection_weight", o.crosswalk_intersection_weight);
-  o.crosswalk_other_weight = positive(config, "perturb.crosswalk_other_weight", o.crosswalk_other_weight);
+      config.positive_or("perturb.crosswalk_intersection_weight", o.crosswalk_intersection_weight);
+  o.crosswalk_other_weight = config.positive_or("perturb.crosswalk_other_weight", o.crosswalk_other_weight);
   o.crosswalk_centerline_points = at_least(config, "perturb.crosswalk_centerline_points", o.crosswalk_centerline_points, 3);
-  o.crosswalk_width_mean_m = positive(config, "perturb.crosswalk_width_mean_m", o.crosswalk_width_mean_m);
+  o.crosswalk_width_mean_m = config.positive_or("perturb.crosswalk_width_mean_m", o.crosswalk_width_mean_m);
   o.crosswalk_width_sigma_m = config.get_or<double>("perturb.crosswalk_width_sigma_m", o.crosswalk_width_sigma_m);
   TBV_CHECK(std::isfinite(o.crosswalk_width_sigma_m) && o.crosswalk_width_sigma_m >= 0.0, config.origin(),
             "key 'perturb.crosswalk_width_sigma_m' must be >= 0 (got {})", o.crosswalk_width_sigma_m);
-  o.crosswalk_width_min_m = positive(config, "perturb.crosswalk_width_min_m", o.crosswalk_width_min_m);
-  o.crosswalk_width_max_m = positive(config, "perturb.crosswalk_width_max_m", o.crosswalk_width_max_m);
+  o.crosswalk_width_min_m = config.positive_or("perturb.crosswalk_width_min_m", o.crosswalk_width_min_m);
+  o.crosswalk_width_max_m = config.positive_or("perturb.crosswalk_width_max_m", o.crosswalk_width_max_m);
   TBV_CHECK(o.crosswalk_width_min_m <= o.crosswalk_width_max_m, config.origin(),
             "perturb.crosswalk_width_min_m ({}) must be <= perturb.crosswalk_width_max_m ({})",
             o.crosswalk_width_min_m, o.crosswalk_width_max_m);
-  o.crosswalk_max_iou = positive(config, "perturb.crosswalk_max_iou", o.crosswalk_max_iou);
+  o.crosswalk_max_iou = config.positive_or("perturb.crosswalk_max_iou", o.crosswalk_max_iou);
   o.bike_lane_style = parse_bike_lane_style(config);
   o.structure_change_allows_implicit =
       config.get_or<bool>("perturb.structure_change_allows_implicit", o.structure_change_allows_implicit);

@@ -7,20 +7,10 @@
 #include "render/map_rasterizer.h"
 
 namespace tbv {
-namespace {
-
-double positive(const Config& config, const char* key, double fallback) {
-  const double value = config.get_or<double>(key, fallback);
-  TBV_CHECK(std::isfinite(value) && value > 0.0, config.origin(), "key '{}' must be > 0 (got {})", key, value);
-  return value;
-}
-
-}  // namespace
-
 BevCanvasSpec BevCanvasSpec::from_config(const Config& config) {
   BevCanvasSpec spec;
-  spec.resolution_m_per_px = positive(config, "bev.resolution_m_per_px", spec.resolution_m_per_px);
-  spec.half_extent_m = positive(config, "bev.half_extent_m", spec.half_extent_m);
+  spec.resolution_m_per_px = config.positive_or("bev.resolution_m_per_px", spec.resolution_m_per_px);
+  spec.half_extent_m = config.positive_or("bev.half_extent_m", spec.half_extent_m);
   spec.centre_rule = config.get_or<bool>("rasterize.reference_window_offset", false) ? CentreRule::ReferenceTruncated
                                                                                       : CentreRule::Snapped;
   return spec;
@@ -28,13 +18,13 @@ BevCanvasSpec BevCanvasSpec::from_config(const Config& config) {
 
 MapRasterOptions MapRasterOptions::from_config(const Config& config) {
   MapRasterOptions o;
-  o.line_width_m = positive(config, "rasterize.line_width_m", o.line_width_m);
-  o.double_line_width_m = positive(config, "rasterize.double_line_width_m", o.double_line_width_m);
-  o.double_line_offset_m = positive(config, "rasterize.double_line_offset_m", o.double_line_offset_m);
-  o.dash_length_m = positive(config, "rasterize.dash_length_m", o.dash_length_m);
-  o.dash_gap_m = positive(config, "rasterize.dash_gap_m", o.dash_gap_m);
-  o.crosswalk_stripe_m = positive(config, "rasterize.crosswalk_stripe_m", o.crosswalk_stripe_m);
-  o.stop_line_width_m = positive(config, "rasterize.stop_line_width_m", o.stop_line_width_m);
+  o.line_width_m = config.positive_or("rasterize.line_width_m", o.line_width_m);
+  o.double_line_width_m = config.positive_or("rasterize.double_line_width_m", o.double_line_width_m);
+  o.double_line_offset_m = config.positive_or("rasterize.double_line_offset_m", o.double_line_offset_m);
+  o.dash_length_m = config.positive_or("rasterize.dash_length_m", o.dash_length_m);
+  o.dash_gap_m = config.positive_or("rasterize.dash_gap_m", o.dash_gap_m);
+  o.crosswalk_stripe_m = config.positive_or("rasterize.crosswalk_stripe_m", o.crosswalk_stripe_m);
+  o.stop_line_width_m = config.positive_or("rasterize.stop_line_width_m", o.stop_line_width_m);
   o.draw_stop_lines = config.get_or<bool>("rasterize.draw_stop_lines", o.draw_stop_lines);
   o.boundary_samples = config.get_or<int>("rasterize.boundary_samples", o.boundary_samples);
   TBV_CHECK(o.boundary_samples >= 2 && o.boundary_samples <= 100000, config.origin(),

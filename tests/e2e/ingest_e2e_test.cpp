@@ -22,12 +22,15 @@ using testing::kSampleLogId;
 
 constexpr const char* kBadId = "broken-log";
 
-std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+std::string quoted(const fs::path& p) { return testing::shell_quote(p); }
 
 testing::CommandResult run_ingest(const fs::path& out, const std::vector<fs::path>& logs, const std::string& extra = "") {
   std::string command = quoted(fs::path(TBV_BIN_DIR) / "tbv-ingest") + " --config " +
                         quoted(testing::source_dir() / "configs" / "test.yaml") + " --out " + quoted(out) + " " + extra + " --";  // "--": --set takes several values
-  for (const auto& log : logs) command += " " + quoted(log);
+  for (const auto& log : logs) {
+    command += ' ';
+    command += quoted(log);
+  }
   return testing::run_command(command);
 }
 

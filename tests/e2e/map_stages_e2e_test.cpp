@@ -23,7 +23,7 @@ constexpr std::array<const char*, 6> kChanges = {"delete_crosswalk",          "i
                                                  "change_lane_marking_color", "delete_lane_marking",
                                                  "add_bike_lane",             "change_lane_boundary_dash_solid"};
 
-std::string quoted(const fs::path& p) { return "'" + p.string() + "'"; }
+std::string quoted(const fs::path& p) { return testing::shell_quote(p); }
 
 testing::CommandResult run_stage(const std::string& stage, const fs::path& out, const fs::path& log,
                                  const std::string& extra = "") {

@@ -40,6 +40,17 @@ ScratchDir::~ScratchDir() {
   }
 }
 
+std::string shell_quote(const fs::path& path) {
+  // Appended piece by piece: g++ 12 at -O3 warns falsely (-Wrestrict) on "'" + string + "'".
+  std::string quoted = "'";
+  for (char c : path.string()) {
+    if (c == '\'') quoted += "'\\''";
+    else quoted += c;
+  }
+  quoted += '\'';
+  return quoted;
+}
+
 CommandResult run_command(const std::string& command) {
   CommandResult result;
   const std::string full = command + " 2>&1";

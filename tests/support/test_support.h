@@ -35,6 +35,9 @@ class ScratchDir {
   fs::path path_;
 };
 
+/// A path quoted for the shell ('...'), for run_command lines.
+std::string shell_quote(const fs::path& path);
+
 /// Runs a shell command, returns its exit status and captures stdout+stderr.
 struct CommandResult {
   int exit_code = -1;

@@ -114,15 +114,9 @@ class TbvScore : public ::testing::Test {
     write_file_atomic(dir_ / "pred.json", kPredictions);
   }
   testing::CommandResult run(const std::string& args) {
-    return testing::run_command("'" + binary_ + "' " + args);
+    return testing::run_command(testing::shell_quote(binary_) + " " + args);
   }
-  std::string path(const std::string& name) const {
-    // Built with += : g++ 12 -O3 warns falsely (-Wrestrict) on "'" + std::string + "'".
-    std::string quoted = "'";
-    quoted += (dir_ / name).string();
-    quoted += '\'';
-    return quoted;
-  }
+  std::string path(const std::string& name) const { return testing::shell_quote(dir_ / name); }
 
   testing::ScratchDir dir_;
   std::string binary_;

@@ -1,0 +1,196 @@
+#include "egoview/egoview_renderer.h"
+
+#include <algorithm>
+#include <array>
+
+#include "egoview/ego_geometry.h"
+#include "egoview/triangle_raster.h"
+#include "render/stroke_geometry.h"
+
+namespace tbv {
+namespace {
+
+/// Lifts city-xy triangles onto the ground and moves them into the camera frame, culling those
+/// entirely outside one plane of the view frustum (the four image sides and the near plane).
+class Lifter {
+ public:
+  Lifter(const EgoViewScene& scene, const EgoViewOptions& options)
+      : heights_(scene_heights(scene)),
+        camera_SE3_city_(scene.camera.camera_SE3_ego() * scene.city_SE3_ego.inverse()),
+        max_edge_(options.max_edge_m) {
+    const PinholeCamera& k = scene.camera;
+    const double w = k.width(), h = k.height();
+    // Inside when n . p >= offset; pixel edges at u = -0.5 and u = W - 0.5 (K coordinates).
+    planes_[0] = {Eigen::Vector3d(k.fx(), 0, k.cx() + 0.5).normalized(), 0.0};
+    planes_[1] = {Eigen::Vector3d(-k.fx(), 0, w - 0.5 - k.cx()).normalized(), 0.0};
+    planes_[2] = {Eigen::Vector3d(0, k.fy(), k.cy() + 0.5).normalized(), 0.0};
+    planes_[3] = {Eigen::Vector3d(0, -k.fy(), h - 0.5 - k.cy()).normalized(), 0.0};
+    planes_[4] = {Eigen::Vector3d(0, 0, 1), options.near_plane_m};
+  }
+
+  /// Subdivides (to the options' max edge, or `max_edge` when given), lifts, culls and appends.
+  void add(const Triangle2& t, std::vector<CameraTriangle>& out, double max_edge = -1.0) const {
+    // The corners decide for the whole triangle only with a margin: its subdivided interior
+    // follows the ground and may leave the corners' plane by the ground's bulge.
+    if (outside(lift(t), kCoarseMarginM)) return;
+    for (const Triangle2& s : subdivide(t, max_edge > 0.0 ? max_edge : max_edge_)) {
+      const CameraTriangle c = lift(s);
+      if (!outside(c, 0.0)) out.push_back(c);
+    }
+  }
+
+ private:
+  static constexpr double kCoarseMarginM = 2.0;
+  struct Plane {
+    Eigen::Vector3d n;
+    double offset = 0.0;
+  };
+
+  CameraTriangle lift(const Triangle2& t) const {
+    CameraTriangle c;
+    for (int i = 0; i < 3; ++i)
+      c[i] = camera_SE3_city_ * Eigen::Vector3d(t[i].x(), t[i].y(), heights_.at(t[i].x(), t[i].y()));
+    return c;
+  }
+
+  bool outside(const CameraTriangle& t, double margin) const {
+    for (const Plane& plane : planes_) {
+      if (std::all_of(t.begin(), t.end(), [&](const Eigen::Vector3d& p) { return plane.n.dot(p) < plane.offset - margin; }))
+        return true;
+    }
+    return false;
+  }
+
+  GroundHeights heights_;
+  SE3 camera_SE3_city_;
+  double max_edge_;
+  std::array<Plane, 5> planes_;
+};
+
+struct Painter {
+  EgoCanvas& canvas;
+  const Lifter& lifter;
+  EgoRenderStats& stats;
+
+  long fill(const std::vector<CameraTriangle>& triangles, Rgb colour) {
+    stats.triangles += static_cast<long>(triangles.size());
+    return canvas.fill(triangles, colour);
+  }
+};
+
+void draw_drivable_areas(Painter& painter, const LocalMap& local, const EgoViewScene& scene, double range) {
+  const Eigen::Vector2d ego = scene.city_SE3_ego.translation().head<2>();
+  const Eigen::Vector2d lo = ego - Eigen::Vector2d::Constant(range), hi = ego + Eigen::Vector2d::Constant(range);
+  for (const DrivableArea& area : local.drivable_areas) {
+    std::vector<CameraTriangle> tris;
+    for (const Triangle2& t : triangulate_polygon(area.polygon()))
+      for (const Triangle2& c : clip_triangle_to_box(t, lo, hi)) painter.lifter.add(c, tris);
+    painter.stats.drivable_area_px += painter.fill(tris, ego_colour::kDrivableArea);
+  }
+}
+
+void draw_lane_polygons(Painter& painter, const LocalMap& local, const EgoViewScene& scene, double range) {
+  // Clipped to the same box as the drivable area: bounds the subdivision of a lane with a
+  // corrupt far-away vertex.
+  const Eigen::Vector2d ego = scene.city_SE3_ego.translation().head<2>();
+  const Eigen::Vector2d lo = ego - Eigen::Vector2d::Constant(range), hi = ego + Eigen::Vector2d::Constant(range);
+  for (const LocalLane& lane : local.lanes) {
+    std::vector<CameraTriangle> tris;
+    for (const Triangle2& t : triangulate_polygon(lane.lane.polygon()))
+      for (const Triangle2& c : clip_triangle_to_box(t, lo, hi)) painter.lifter.add(c, tris);
+    painter.stats.lane_polygon_px += painter.fill(tris, ego_colour::kLanePolygon);
+  }
+}
+
+/// Longer entities are corrupt input (AV2 lane segments and crossings are tens of metres); they
+/// are skipped so that densifying them cannot exhaust memory.
+constexpr double kMaxEntityLengthM = 1000.0;
+
+void draw_boundary(Painter& painter, const Polyline3& boundary, LaneMarkType type, BoundarySide side,
+                   const EgoViewOptions& o) {
+  if (boundary.size() < 2) return;
+  const Polyline2 line = resample_by_arc_length(to_xy(boundary), o.boundary_samples);
+  if (!(polyline_length(line) <= kMaxEntityLengthM)) return;
+  std::vector<CameraTriangle> tris;
+  for (const MarkStroke& stroke : mark_strokes(type, side)) {
+    const Polyline2 copy = stroke.offset_side == 0 ? line : offset_polyline(line, stroke.offset_side * o.double_line_offset_m);
+    std::vector<Polyline2> pieces;
+    if (stroke.pattern == StrokePattern::Solid) {
+      pieces.push_back(copy);
+    } else {
+      pieces = dash_pieces(copy, o.dash_length_m, o.dash_gap_m);
+    }
+    // Ribbons are already densified along the line; across it they are one line width wide.
+    for (const Polyline2& piece : pieces)
+      for (const Triangle2& t : ribbon(piece, o.line_width_m, o.line_step_m)) painter.lifter.add(t, tris, 1e9);
+  }
+  painter.stats.boundary_px += painter.fill(tris, ego_mark_colour(type));
+}
+
+void draw_lane_boundaries(Painter& painter, const LocalMap& local, const EgoViewOptions& o) {
+  for (const LocalLane& lane : local.lanes) {
+    if (lane.render_right) draw_boundary(painter, lane.lane.right_boundary, lane.lane.right_mark, BoundarySide::Right, o);
+    if (lane.render_left) draw_boundary(painter, lane.lane.left_boundary, lane.lane.left_mark, BoundarySide::Left, o);
+  }
+}
+
+void draw_crosswalks(Painter& painter, const LocalMap& local, const EgoViewOptions& o) {
+  for (const LocalCrossing& lc : local.crossings) {
+    const PedestrianCrossing& c = lc.crossing;
+    const auto rectangle = fit_crosswalk_rectangle({c.edge1[0].head<2>(), c.edge1[1].head<2>()},
+                                                   {c.edge2[0].head<2>(), c.edge2[1].head<2>()});
+    if (!rectangle || !(rectangle->length() <= kMaxEntityLengthM) ||
+        !((rectangle->v2 - rectangle->v0).norm() <= kMaxEntityLengthM))
+      continue;
+    std::vector<CameraTriangle> gray, white;
+    for (const CrosswalkStripe& s : crosswalk_stripes(*rectangle, o.crosswalk_stripe_m)) {
+      auto& out = s.white ? white : gray;
+      painter.lifter.add({s.corners[0], s.corners[1], s.corners[2]}, out);
+      painter.lifter.add({s.corners[0], s.corners[2], s.corners[3]}, out);
+    }
+    painter.stats.crosswalk_px += painter.fill(gray, ego_colour::kCrosswalkGray);
+    painter.stats.crosswalk_px += painter.fill(white, ego_colour::kCrosswalkWhite);
+  }
+}
+
+}  // namespace
+
+Rgb ego_mark_colour(LaneMarkType type) {
+  switch (mark_color(type)) {
+    case MarkColor::White: return ego_colour::kWhite;
+    case MarkColor::Yellow: return ego_colour::kYellow;
+    case MarkColor::Blue: return ego_colour::kBlue;
+    case MarkColor::Implicit: return ego_colour::kRed;
+  }
+  return ego_colour::kRed;
+}
+
+OcclusionTest occlusion_test(const EgoViewScene& scene, const EgoViewOptions& options) {
+  OcclusionTest test;
+  test.depth = options.occlusion ? scene.depth : nullptr;
+  test.slack_m = options.slack_m;
+  test.slack_min_range_m = options.slack_min_range_m;
+  test.draw_without_depth = options.draw_without_depth;
+  return test;
+}
+
+GroundHeights scene_heights(const EgoViewScene& scene) {
+  return GroundHeights{scene.ground, scene.city_SE3_ego.translation().z()};
+}
+
+EgoViewRenderer::EgoViewRenderer(EgoViewOptions options) : options_(std::move(options)) {}
+
+cv::Mat EgoViewRenderer::render(const LocalMap& local, const EgoViewScene& scene, EgoRenderStats* stats) const {
+  EgoCanvas canvas(scene.camera, options_.near_plane_m, occlusion_test(scene, options_));
+  const Lifter lifter(scene, options_);
+  EgoRenderStats local_stats;
+  Painter painter{canvas, lifter, local_stats};
+  draw_drivable_areas(painter, local, scene, options_.drivable_area_range_m);
+  draw_lane_polygons(painter, local, scene, options_.drivable_area_range_m);
+  draw_lane_boundaries(painter, local, options_);
+  draw_crosswalks(painter, local, options_);
+  if (stats != nullptr) *stats = local_stats;
+  return canvas.image();
+}
+
+}  // namespace tbv

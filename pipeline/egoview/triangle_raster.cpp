@@ -1,0 +1,166 @@
+#include "egoview/triangle_raster.h"
+
+#include <algorithm>
+#include <cmath>
+
+namespace tbv {
+namespace {
+
+/// Edge function of (a -> b) at p: positive when p is to the left (counter-clockwise).
+double edge(const Eigen::Vector2d& a, const Eigen::Vector2d& b, double px, double py) {
+  return (b.x() - a.x()) * (py - a.y()) - (b.y() - a.y()) * (px - a.x());
+}
+
+/// Tie rule (top-left style) for an edge a -> b of a triangle oriented so that its interior has
+/// positive edge functions: the edge owns the pixel centres exactly on it when it points to -v,
+/// or is horizontal and points to +u. The same edge seen from the neighbouring triangle runs
+/// b -> a and then does not own them, so each such pixel is covered exactly once.
+bool owns_ties(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  const double dx = b.x() - a.x(), dy = b.y() - a.y();
+  return dy < 0.0 || (dy == 0.0 && dx > 0.0);
+}
+
+bool inside(double e, bool owns) { return e > 0.0 || (e == 0.0 && owns); }
+
+}  // namespace
+
+std::vector<Eigen::Vector3d> clip_to_near_plane(const CameraTriangle& triangle, double z_near) {
+  std::vector<Eigen::Vector3d> out;
+  out.reserve(4);
+  for (int i = 0; i < 3; ++i) {
+    const Eigen::Vector3d& a = triangle[i];
+    const Eigen::Vector3d& b = triangle[(i + 1) % 3];
+    const bool a_in = a.z() >= z_near, b_in = b.z() >= z_near;
+    if (a_in) out.push_back(a);
+    if (a_in != b_in) {
+      const double t = (z_near - a.z()) / (b.z() - a.z());
+      Eigen::Vector3d p = a + t * (b - a);
+      p.z() = z_near;  // exactly on the plane
+      out.push_back(p);
+    }
+  }
+  return out;
+}
+
+EgoCanvas::EgoCanvas(const PinholeCamera& camera, double z_near, OcclusionTest occlusion)
+    : camera_(camera), z_near_(z_near), occlusion_(occlusion),
+      image_(camera.height(), camera.width(), CV_8UC3, cv::Scalar(0, 0, 0)) {}
+
+long EgoCanvas::fill(const std::vector<CameraTriangle>& triangles, Rgb colour) {
+  // Clip everything first: d_max is over the clipped vertices of the whole entity.
+  struct Clipped {
+    std::array<Eigen::Vector3d, 4> v;
+    int n = 0;
+  };
+  std::vector<Clipped> clipped;
+  clipped.reserve(triangles.size());
+  double d_max = 0.0;
+  for (const CameraTriangle& t : triangles) {
+    Clipped c;
+    if (t[0].z() >= z_near_ && t[1].z() >= z_near_ && t[2].z() >= z_near_) {
+      c.v = {t[0], t[1], t[2], t[2]};
+      c.n = 3;
+    } else {
+      const std::vector<Eigen::Vector3d> poly = clip_to_near_plane(t, z_near_);
+      if (poly.size() < 3) continue;
+      c.n = static_cast<int>(poly.size());
+      for (int i = 0; i < c.n; ++i) c.v[i] = poly[i];
+    }
+    for (int i = 0; i < c.n; ++i) d_max = std::max(d_max, c.v[i].squaredNorm());
+    clipped.push_back(c);
+  }
+  d_max = std::sqrt(d_max);
+  long painted = 0;
+  for (const Clipped& c : clipped) {
+    std::array<Eigen::Vector3d, 4> uvz;
+    for (int i = 0; i < c.n; ++i) {
+      const ImagePoint ip = camera_.project_camera(c.v[i]);
+      uvz[i] = {ip.u, ip.v, ip.z};
+    }
+    // The clipped polygon is convex: a fan around its first vertex.
+    for (int i = 1; i + 1 < c.n; ++i) painted += fill_projected({uvz[0], uvz[i], uvz[i + 1]}, d_max, colour);
+  }
+  return painted;
+}
+
+long EgoCanvas::fill_projected(const std::array<Eigen::Vector3d, 3>& uvz, double d_max, Rgb colour) {
+  std::array<Eigen::Vector2d, 3> p = {uvz[0].head<2>(), uvz[1].head<2>(), uvz[2].head<2>()};
+  std::array<double, 3> inv_z = {1.0 / uvz[0].z(), 1.0 / uvz[1].z(), 1.0 / uvz[2].z()};
+  double area = edge(p[0], p[1], p[2].x(), p[2].y());
+  if (!std::isfinite(area) || area == 0.0) return 0;
+  // Make the interior the side where all three edge functions are positive.
+  if (area < 0.0) {
+    std::swap(p[1], p[2]);
+    std::swap(inv_z[1], inv_z[2]);
+    area = -area;
+  }
+  const double min_u = std::min({p[0].x(), p[1].x(), p[2].x()}), max_u = std::max({p[0].x(), p[1].x(), p[2].x()});
+  const double min_v = std::min({p[0].y(), p[1].y(), p[2].y()}), max_v = std::max({p[0].y(), p[1].y(), p[2].y()});
+  const int c0 = static_cast<int>(std::max(0.0, std::ceil(min_u)));
+  const int c1 = static_cast<int>(std::min(camera_.width() - 1.0, std::floor(max_u)));
+  const int r0 = static_cast<int>(std::max(0.0, std::ceil(min_v)));
+  const int r1 = static_cast<int>(std::min(camera_.height() - 1.0, std::floor(max_v)));
+  if (c0 > c1 || r0 > r1) return 0;
+  // Edge i is opposite vertex i: (p[i+1] -> p[i+2]).
+  const std::array<int, 3> from = {1, 2, 0}, to = {2, 0, 1};
+  std::array<bool, 3> owns{};
+  for (int i = 0; i < 3; ++i) owns[i] = owns_ties(p[from[i]], p[to[i]]);
+  auto covered = [&](int c, int r) {
+    for (int i = 0; i < 3; ++i)
+      if (!inside(edge(p[from[i]], p[to[i]], c, r), owns[i])) return false;
+    return true;
+  };
+  const double fx = camera_.fx(), fy = camera_.fy(), cx = camera_.cx(), cy = camera_.cy();
+  const bool test_depth = occlusion_.depth != nullptr;
+  long painted = 0;
+  for (int r = r0; r <= r1; ++r) {
+    // The covered pixels of a row form one interval (the triangle is convex and each tie rule
+    // keeps a half-line): bound it analytically, then settle both ends with the exact test.
+    double lo = c0, hi = c1;
+    bool empty = false;
+    for (int i = 0; i < 3 && !empty; ++i) {
+      const Eigen::Vector2d& a = p[from[i]];
+      const Eigen::Vector2d& b = p[to[i]];
+      const double slope = -(b.y() - a.y());  // d(edge)/d(column)
+      const double at0 = (b.x() - a.x()) * (r - a.y()) + (b.y() - a.y()) * a.x();
+      if (slope > 0.0) {
+        lo = std::max(lo, std::floor(-at0 / slope) - 1.0);
+      } else if (slope < 0.0) {
+        hi = std::min(hi, std::ceil(-at0 / slope) + 1.0);
+      } else if (!inside(at0, owns[i])) {
+        empty = true;
+      }
+    }
+    if (empty || lo > hi) continue;
+    int first = static_cast<int>(std::max<double>(lo, c0)), last = static_cast<int>(std::min<double>(hi, c1));
+    while (first <= last && !covered(first, r)) ++first;
+    while (last >= first && !covered(last, r)) --last;
+    if (first > last) continue;
+    cv::Vec3b* row = image_.ptr<cv::Vec3b>(r);
+    const double y = (r - cy) / fy;
+    const double y_term = y * y + 1.0;
+    // 1/z is affine along the row: w(c) = w_first + dw (c - first).
+    auto w_at = [&](int c) {
+      double w = 0.0;
+      for (int i = 0; i < 3; ++i) w += edge(p[from[i]], p[to[i]], c, r) * inv_z[i];
+      return w / area;
+    };
+    const double w_first = w_at(first);
+    const double dw = first < last ? (w_at(last) - w_first) / (last - first) : 0.0;
+    for (int c = first; c <= last; ++c) {
+      const double w = w_first + dw * (c - first);
+      if (!(w > 0.0)) continue;
+      if (test_depth) {
+        const double z = 1.0 / w;
+        const double x = (c - cx) / fx;
+        const double range = z * std::sqrt(x * x + y_term);
+        if (!occlusion_.visible(z, range, d_max, c, r)) continue;
+      }
+      row[c] = cv::Vec3b(colour.r, colour.g, colour.b);
+      ++painted;
+    }
+  }
+  return painted;
+}
+
+}  // namespace tbv

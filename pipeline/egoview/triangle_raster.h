@@ -1,0 +1,53 @@
+#pragma once
+// Screen-space rasterization of camera-frame triangles with a per-pixel depth test.
+//  * A triangle (camera frame, metres) is first clipped against the near plane z = z_near
+//    (Sutherland-Hodgman on the plane, so geometry partly behind the camera keeps exactly its
+//    visible part and nothing wraps around), then projected with the pinhole K.
+//  * Coverage: a pixel is covered when its centre (integer K coordinates, geometry/pinhole_camera.h)
+//    lies inside the projected triangle; ties on an edge go by the top-left rule, so triangles
+//    sharing an edge never both cover (and never both miss) a pixel on it.
+//  * Depth: 1/z is affine in screen space, so z at a pixel centre is the reciprocal of the
+//    barycentric blend of the vertices' 1/z (perspective-correct); the range is z times the
+//    length of the pixel's (x/z, y/z, 1) ray.
+//  * A covered pixel is painted only if the OcclusionTest accepts (z, range).
+// Painting is in call order (painter's algorithm, as the reference's layers); no state but the
+// image, so the result depends only on the calls.
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include <array>
+#include <vector>
+
+#include "egoview/depth_map.h"
+#include "geometry/pinhole_camera.h"
+#include "render/lane_mark_style.h"
+
+namespace tbv {
+
+using CameraTriangle = std::array<Eigen::Vector3d, 3>;
+
+/// The part of a triangle with z >= z_near: 0, 3 or 4 vertices (a convex polygon, in order).
+std::vector<Eigen::Vector3d> clip_to_near_plane(const CameraTriangle& triangle, double z_near);
+
+class EgoCanvas {
+ public:
+  EgoCanvas(const PinholeCamera& camera, double z_near, OcclusionTest occlusion);
+
+  /// Paints a set of camera-frame triangles (one entity: d_max is their largest vertex range
+  /// after clipping) in `colour`. Returns the number of pixels painted.
+  long fill(const std::vector<CameraTriangle>& triangles, Rgb colour);
+
+  const cv::Mat& image() const { return image_; }  // CV_8UC3 RGB, black background
+  cv::Mat& image() { return image_; }
+  const PinholeCamera& camera() const { return camera_; }
+
+ private:
+  long fill_projected(const std::array<Eigen::Vector3d, 3>& uvz, double d_max, Rgb colour);
+
+  PinholeCamera camera_;
+  double z_near_;
+  OcclusionTest occlusion_;
+  cv::Mat image_;
+};
+
+}  // namespace tbv

@@ -1,0 +1,1 @@
+tbv_add_stage(egoview LIBS tbv_egoview)

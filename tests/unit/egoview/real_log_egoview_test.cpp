@@ -1,0 +1,119 @@
+// The real AV2 sample log 7fab2350 (map, ground raster, calibration, LiDAR; it has no camera
+// images): the map in its front-centre camera at the first sweep's pose, with the depth map of
+// that sweep (the image time is taken equal to the sweep time, so no motion compensation).
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+#include <spdlog/spdlog.h>
+
+#include <chrono>
+#include <cstdlib>
+#include <cstring>
+
+#include "egoview/depth_map.h"
+#include "egoview/egoview_renderer.h"
+#include "formats/image_io.h"
+#include "log/calibration.h"
+#include "map/local_map.h"
+#include "map/vector_map.h"
+#include "test_support.h"
+
+namespace tbv {
+namespace {
+
+constexpr std::int64_t kSweepTs = 315966265259836000;
+
+struct RealScene {
+  VectorMap map;
+  GroundRaster ground;
+  PinholeCamera camera;
+  SE3 city_SE3_ego;
+  std::vector<Eigen::Vector3f> points;  // the sweep, ego frame
+  DepthMap depth;
+};
+
+RealScene load_scene(const std::filesystem::path& data) {
+  const auto log = data / "av2_sensor" / testing::kSampleLogId;
+  const std::string id = testing::kSampleLogId;
+  RealScene s;
+  s.map = VectorMap::load_file(log / "map" / ("log_map_archive_" + id + "____PIT_city_47896.json"));
+  s.ground = GroundRaster::load(log / "map" / (id + "_ground_height_surface____PIT.npy"),
+                                log / "map" / (id + "___img_Sim2_city.json"));
+  const Calibration calibration =
+      read_calibration(log / "calibration/egovehicle_SE3_sensor.feather", log / "calibration/intrinsics.feather");
+  s.camera = calibration.find_camera("ring_front_center")->camera();
+  s.city_SE3_ego = read_pose_table(log / "city_SE3_egovehicle.feather").at(kSweepTs, 0).pose;
+  const LidarSweep sweep = read_lidar_sweep(log / "sensors/lidar" / (std::to_string(kSweepTs) + ".feather"));
+  s.points.resize(sweep.size());
+  for (std::size_t i = 0; i < sweep.size(); ++i) s.points[i] = {sweep.x[i], sweep.y[i], sweep.z[i]};
+  s.depth = DepthMap::from_sweep(s.points, SE3(), s.camera);
+  return s;
+}
+
+TEST(RealLogEgoView, OcclusionOnlyRemovesPixelsAndTheRoadIsDrawn) {
+  TBV_REQUIRE_SAMPLE_DATA(data);
+  const RealScene s = load_scene(data);
+  ASSERT_EQ(s.camera.width(), 1550);
+  ASSERT_EQ(s.camera.height(), 2048);
+  EXPECT_GT(s.depth.projected_points(), 10000);
+  const LocalMap local = LocalMap::build(s.map, s.city_SE3_ego.translation().head<2>());
+  ASSERT_FALSE(local.lanes.empty());
+  const EgoViewRenderer renderer;
+  EgoRenderStats stats;
+  // Timing is only printed (best of 3, one thread), never asserted.
+  cv::Mat occluded;
+  double ms = 1e30;
+  for (int i = 0; i < 3; ++i) {
+    const auto start = std::chrono::steady_clock::now();
+    occluded = renderer.render(local, {s.camera, s.city_SE3_ego, &s.ground, &s.depth}, &stats);
+    ms = std::min(ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+  }
+  double depth_ms = 1e30;
+  for (int i = 0; i < 3; ++i) {
+    const auto start = std::chrono::steady_clock::now();
+    const DepthMap again = DepthMap::from_sweep(s.points, SE3(), s.camera);
+    depth_ms = std::min(depth_ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    ASSERT_EQ(again.values().total(), s.depth.values().total());
+    EXPECT_EQ(std::memcmp(again.values().data, s.depth.values().data, again.values().total() * sizeof(float)), 0);
+  }
+  const cv::Mat open = renderer.render(local, {s.camera, s.city_SE3_ego, &s.ground, nullptr});
+  spdlog::info("real 7fab2350 depth map: {:.1f} ms ({} points in the image, {} supported px)", depth_ms,
+               s.depth.projected_points(), s.depth.supported_pixels());
+  spdlog::info("real 7fab2350 ego map: {:.1f} ms, {} triangles, px: area {} lanes {} lines {} crosswalks {}", ms,
+               stats.triangles, stats.drivable_area_px, stats.lane_polygon_px, stats.boundary_px, stats.crosswalk_px);
+  EXPECT_GT(stats.lane_polygon_px, 100000);
+  EXPECT_GT(stats.boundary_px, 1000);
+  long drawn_occluded = 0, drawn_open = 0, extra = 0, unsupported = 0;
+  for (int r = 0; r < open.rows; ++r) {
+    for (int c = 0; c < open.cols; ++c) {
+      const bool a = occluded.at<cv::Vec3b>(r, c) != cv::Vec3b(0, 0, 0);
+      const bool b = open.at<cv::Vec3b>(r, c) != cv::Vec3b(0, 0, 0);
+      drawn_occluded += a;
+      drawn_open += b;
+      extra += a && !b;
+      unsupported += a && !std::isfinite(s.depth.at(c, r));
+    }
+  }
+  // Watertight tessellation: no background pixel enclosed by drawn pixels on all four sides.
+  long pinholes = 0;
+  const cv::Vec3b black(0, 0, 0);
+  for (int r = 1; r + 1 < open.rows; ++r)
+    for (int c = 1; c + 1 < open.cols; ++c)
+      pinholes += open.at<cv::Vec3b>(r, c) == black && open.at<cv::Vec3b>(r - 1, c) != black &&
+                  open.at<cv::Vec3b>(r + 1, c) != black && open.at<cv::Vec3b>(r, c - 1) != black &&
+                  open.at<cv::Vec3b>(r, c + 1) != black;
+  EXPECT_EQ(pinholes, 0);
+  EXPECT_EQ(extra, 0);        // the depth test never adds a pixel
+  EXPECT_EQ(unsupported, 0);  // nothing is drawn where the LiDAR gives no depth
+  EXPECT_GT(drawn_occluded, drawn_open / 2);
+  // Row 0 looks far above the horizon: nothing of the ground map is there.
+  for (int c = 0; c < open.cols; ++c) EXPECT_EQ(open.at<cv::Vec3b>(0, c), cv::Vec3b(0, 0, 0));
+  if (const char* preview = std::getenv("TBV_EGOVIEW_PREVIEW")) {  // a folder for a side-by-side preview
+    cv::Mat small, both;
+    cv::hconcat(open, occluded, both);
+    cv::resize(both, small, cv::Size(both.cols / 4, both.rows / 4), 0, 0, cv::INTER_AREA);
+    image::write_png(std::filesystem::path(preview) / "egoview_7fab2350.png", small, 9);
+  }
+}
+
+}  // namespace
+}  // namespace tbv
