@@ -549,7 +549,7 @@ TEST(FeatherFuzzCorpus, ValidSeedsReadAndBadSeedsFail) {
   }
   EXPECT_GE(valid, 5u);
   EXPECT_GE(bad, 5u);
-  const Table lidar = Table::read_file(corpus / "valid_lidar_like_lz4.feather");
+  const Table lidar = Table::read_file(corpus / "valid_lidar_like_lz4.seed");
   EXPECT_EQ(lidar.num_batches(), 2u);
   EXPECT_EQ(lidar.floats("x")[0], -1.537109375f);
   EXPECT_EQ(lidar.values<std::int32_t>("offset_ns")[4], 106100000);
