@@ -1,5 +1,7 @@
 #include "labels/frame_labels.h"
 
+#include <fmt/format.h>
+
 #include <cmath>
 
 #include "core/error.h"
@@ -64,7 +66,7 @@ json event_json(const EventLabel& e, const ChangeEvent& event) {
 }
 
 void add_rule_json(json& out, const RuleLabel& label, LabelRule rule) {
-  const std::string suffix = "_" + std::string(label_rule_name(rule));
+  const std::string suffix = fmt::format("_{}", label_rule_name(rule));
   out["is_match" + suffix] = label.is_match;
   out["class_index" + suffix] = class_index(label.map_class);
   out["class_name" + suffix] = map_change_class_name(label.map_class);
