@@ -19,6 +19,8 @@
 set -euo pipefail
 
 script_dir=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+# shellcheck source=common.sh
+source "$script_dir/common.sh"
 
 say() { echo "resubmit-failed.sh: $*" >&2; }
 die() { say "error: $*"; exit 1; }
@@ -144,13 +146,6 @@ single_job_state() {  # JOB_ID -> state from slurmctld, the jobcomp log, shard.r
   echo "${state:-UNKNOWN}"
 }
 
-print_command() { printf '%q ' "$@"; echo; }
-
-submit() {
-  local reply
-  reply=$(sbatch --parsable "$@") || return 1
-  echo "${reply%%;*}"
-}
 
 # --- main
 
@@ -207,10 +202,7 @@ new_records="" new_ids=()
 for offset in $(printf '%s\n' "${!retry_by_offset[@]}" | sort -n); do
   spec=$(tr ' ' '\n' <<<"${retry_by_offset[$offset]}" | sed '/^$/d' | sort -n | compress_indices)
   old_ids=$(tr ' ' '\n' <<<"${retry_of[$offset]}" | sed '/^$/d' | sort -un | paste -sd, -)
-  args=("${common[@]}" --job-name=tbv-log --array="$spec%$max_parallel"
-        --output="$out/slurm/log_%A_%a.out"
-        "$script_dir/task.sh" --list "$logs_file" --offset "$offset" --out "$out" --config "$config"
-        -- "${log_cmd[@]}")
+  log_array_args "$offset" "$spec" "$logs_file"
   if [[ $dry_run -eq 1 ]]; then
     print_command sbatch --parsable "${args[@]}"
     new_ids+=("NEW_ARRAY_AT_$offset")

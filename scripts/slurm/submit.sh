@@ -25,6 +25,8 @@
 set -euo pipefail
 
 script_dir=$(cd "$(dirname "${BASH_SOURCE[0]}")" && pwd)
+# shellcheck source=common.sh
+source "$script_dir/common.sh"
 repo_root=$(cd "$script_dir/../.." && pwd)
 
 say() { echo "submit.sh: $*" >&2; }
@@ -84,13 +86,6 @@ command_prefix() {  # VAR_NAME DEFAULT_WORDS... -> sets the array named "prefix"
   [[ ${#prefix[@]} -gt 0 ]] || die "$name is empty"
 }
 
-print_command() { printf '%q ' "$@"; echo; }
-
-submit() {  # sbatch ARGS... -> prints the job id
-  local reply
-  reply=$(sbatch --parsable "$@") || return 1
-  echo "${reply%%;*}"
-}
 
 active_jobs_of_previous_run() {
   [[ -f "$jobs_file" ]] || return 0
@@ -160,10 +155,7 @@ common=(--chdir="$out" --open-mode=append "${passthrough[@]}")
 array_records="" array_ids=() shard_id=""
 for (( offset = 0, chunk = 0; offset < log_count; offset += chunk_size, chunk++ )); do
   size=$(( log_count - offset < chunk_size ? log_count - offset : chunk_size ))
-  args=("${common[@]}" --job-name=tbv-log --array="0-$((size - 1))%$max_parallel"
-        --output="$slurm_dir/log_%A_%a.out"
-        "$script_dir/task.sh" --list "$list_file" --offset "$offset" --out "$out" --config "$config"
-        -- "${log_cmd[@]}")
+  log_array_args "$offset" "0-$((size - 1))" "$list_file"
   if [[ $dry_run -eq 1 ]]; then
     print_command sbatch --parsable "${args[@]}"
     array_ids+=("ARRAY_JOB_ID_$chunk")
