@@ -63,8 +63,9 @@ clean:
 #   make corpus LOGS=<dataset root | list file> OUT=<dir> [CONFIG=configs/default.yaml] -j N
 #   make log    LOG=<raw log dir> OUT=<dir> [CONFIG=...]      one log's chain (used by Slurm tasks)
 #   make shards LOGS=... OUT=... [CONFIG=...]                 the shard step alone
-# Per log: ingest -> groundmesh -> ortho, ingest -> rasterize, ingest -> perturb; then shard over
-# all logs. Every (log, stage) step is scripts/run-stage.sh, which compares a stamp of hashes
+# Per log: ingest -> groundmesh -> ortho, ingest -> rasterize, ingest -> perturb (the BEV) and
+# ingest -> egoview; then shard over all logs. The config's viewpoint (bev, egoview, both) decides
+# which of them run. Every (log, stage) step is scripts/run-stage.sh, which compares a stamp of hashes
 # (stage binary, config sections, upstream stamps, raw log listing) with what made the current
 # output, so a re-run redoes exactly what is missing or stale and says "up to date" otherwise.
 # Bad logs are recorded as failed and the others go on (make -k semantics without -k).
@@ -75,12 +76,13 @@ TBV_THREADS ?= 0
 export TBV_THREADS
 TBV_BIN_DIR ?= $(abspath $(BIN))
 export TBV_BIN_DIR
-LOG_STAGES := ingest groundmesh ortho rasterize perturb
+LOG_STAGES := ingest groundmesh ortho rasterize perturb egoview
 upstream_ingest :=
 upstream_groundmesh := ingest
 upstream_ortho := ingest groundmesh
 upstream_rasterize := ingest
 upstream_perturb := ingest
+upstream_egoview := ingest
 
 ifneq ($(LOG),)
 LOG_DIRS := $(abspath $(LOG))
@@ -89,7 +91,7 @@ LOG_DIRS := $(shell scripts/list-logs.sh $(LOGS))
 endif
 log_id = $(notdir $(1))
 stamp = $(OUT)/$(call log_id,$(1))/.tbv/$(2).stamp
-FINAL_STAMPS := $(foreach d,$(LOG_DIRS),$(call stamp,$(d),ortho) $(call stamp,$(d),rasterize) $(call stamp,$(d),perturb))
+FINAL_STAMPS := $(foreach d,$(LOG_DIRS),$(foreach s,ortho rasterize perturb egoview,$(call stamp,$(d),$(s))))
 
 .PHONY: corpus log shards corpus-check FORCE
 FORCE:

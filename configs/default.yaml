@@ -2,6 +2,11 @@
 # Each stage's outputs depend only on the sections it names in its manifest record, so changing
 # a value re-runs exactly the stages that read it. Units are in the key names.
 
+# The views the corpus is made of: bev (orthoimage + map raster: groundmesh, ortho, rasterize,
+# perturb), egoview (the front-centre camera + the map in its perspective: egoview) or both.
+# `make corpus` runs only the stages the viewpoint needs; tbv-shard packs only its views.
+viewpoint: both
+
 ingest:
   # A frame is kept when the ego has moved strictly more than this (2-D, Euclidean) since the
   # last kept frame (TbV reference: 5 m).
@@ -147,6 +152,7 @@ labels:
   rule: paper
 
 shard:
+  # Samples per shard and bytes per shard; a new shard starts when either would be exceeded.
   max_samples_per_shard: 1000
   max_bytes_per_shard: 1000000000
   prefix: tbv
@@ -186,3 +192,8 @@ egoview:
   # vertices, without occlusion (gate_occlusion: false and a large spacing come closest).
   gate_spacing_m: 0.10
   gate_occlusion: true
+  # The real-change label an ego-view sample carries (labels.json, tbv-method.md §9.3): an event
+  # counts when visible in the camera — with the occlusion test (true: hidden behind a
+  # LiDAR-observed object = not visible) or by the reference's projection-only rule (false).
+  # Both verdicts are always in labels.json.
+  occlusion_aware_labels: true

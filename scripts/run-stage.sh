@@ -10,6 +10,8 @@
 # (names, sizes, mtimes). Same key and a record present -> "up to date", nothing runs.
 # A stage that fails on the log's data (exit 1) leaves a failed record and no stamp; this script
 # still exits 0 so the other logs go on. Any other failure (usage error, signal) is fatal.
+# A stage the config's viewpoint does not need (the stage answers --print-needed) is not run:
+# tbv-shard does not read its outputs.
 set -euo pipefail
 [[ $# -ge 4 ]] || { echo "usage: run-stage.sh STAGE LOG_DIR OUT CONFIG [UPSTREAM...]" >&2; exit 2; }
 stage=$1; log_dir=${2%/}; out=$3; config=$4; shift 4
@@ -37,6 +39,12 @@ key_parts() {
     echo "log $(cd "$log_dir" && find . -type f -printf '%P %s %T@\n' | LC_ALL=C sort | sha256sum | cut -d' ' -f1)"
   fi
 }
+
+# Its stamp and outputs are left as they are: switching the viewpoint back finds them current.
+if [[ "$("$exe" --config "$config" --print-needed)" == no ]]; then
+  echo "[corpus] $log_id $stage: not needed (viewpoint)"
+  exit 0
+fi
 
 key=$(key_parts "$@")
 if grep -q '^MISSING-UPSTREAM' <<< "$key"; then

@@ -5,9 +5,11 @@
 
 Checks that every shard listed in OUT/manifest.json exists with the listed size and sha256, that
 no unlisted .tar lies beside them, and reads every shard with `tarfile`: members are grouped by
-sample key (WebDataset: the path without its extensions), every sample has exactly
-.json, .map.png, .sensor.jpg and .valid.png, its JSON names the same key, log, variant and class,
-and the per-shard sample counts and the manifest's totals add up. Exit 0 when all checks pass.
+sample key (WebDataset: the path without its extensions), every BEV sample (<ts>__<variant>) has
+exactly .json, .map.png, .sensor.jpg and .valid.png and every ego-view sample
+(<ts>__ego__<variant>) exactly .json, .ego_map.png and .ego_sensor.jpg, its JSON names the same
+key, log, view, variant and class, and the per-shard sample counts and the manifest's totals
+(overall and per view) add up. Exit 0 when all checks pass.
 """
 import hashlib
 import json
@@ -15,7 +17,8 @@ import os
 import sys
 import tarfile
 
-EXPECTED_SUFFIXES = {".json", ".map.png", ".sensor.jpg", ".valid.png"}
+EXPECTED_SUFFIXES = {"bev": {".json", ".map.png", ".sensor.jpg", ".valid.png"},
+                     "egoview": {".json", ".ego_map.png", ".ego_sensor.jpg"}}
 CLASS_INDEX = {"no_change": 0, "delete_crosswalk": 1, "insert_crosswalk": 2, "change_lane_marking_color": 3,
                "delete_lane_marking": 4, "add_bike_lane": 5, "change_lane_boundary_dash_solid": 6}
 
@@ -36,6 +39,9 @@ def split_member(name):
     return key, dot + rest
 
 
+VIEW_TOTALS = {}  # view -> samples seen in all shards
+
+
 def check_shard(path, errors):
     samples = {}
     order = []
@@ -53,24 +59,35 @@ def check_shard(path, errors):
                 samples[key] = {}
                 order.append(key)
             samples[key][suffix] = tar.extractfile(member).read()
+    views = {}
     for key in order:
         members = samples[key]
-        if set(members) != EXPECTED_SUFFIXES:
-            errors.append(f"{path}: sample {key} has members {sorted(members)}")
-            continue
-        meta = json.loads(members[".json"])
         log_id, _, rest = key.partition("/")
         ts, _, variant = rest.partition("__")
+        view = "bev"
+        if variant.startswith("ego__"):
+            view, variant = "egoview", variant[len("ego__"):]
+        views[view] = views.get(view, 0) + 1
+        if set(members) != EXPECTED_SUFFIXES[view]:
+            errors.append(f"{path}: {view} sample {key} has members {sorted(members)}")
+            continue
+        meta = json.loads(members[".json"])
         if meta.get("key") != key or meta.get("log_id") != log_id or str(meta.get("timestamp_ns")) != ts:
             errors.append(f"{path}: sample {key}: JSON names {meta.get('key')}")
+        if meta.get("viewpoint") != view:
+            errors.append(f"{path}: sample {key}: JSON says viewpoint {meta.get('viewpoint')}")
         if meta.get("variant") != variant or meta.get("class_index") != CLASS_INDEX.get(variant):
             errors.append(f"{path}: sample {key}: variant/class {meta.get('variant')}/{meta.get('class_index')}")
         if variant != "no_change" and (meta.get("is_match") or "sidecar" not in meta):
             errors.append(f"{path}: negative {key} must have is_match false and a sidecar")
-        if not members[".map.png"].startswith(b"\x89PNG") or not members[".valid.png"].startswith(b"\x89PNG"):
+        pngs = [m for m in members if m.endswith(".png")]
+        jpegs = [m for m in members if m.endswith(".jpg")]
+        if not all(members[m].startswith(b"\x89PNG") for m in pngs):
             errors.append(f"{path}: sample {key}: a .png member is not a PNG")
-        if not members[".sensor.jpg"].startswith(b"\xff\xd8"):
-            errors.append(f"{path}: sample {key}: .sensor.jpg is not a JPEG")
+        if not all(members[m].startswith(b"\xff\xd8") for m in jpegs):
+            errors.append(f"{path}: sample {key}: a .jpg member is not a JPEG")
+    for view, n in views.items():
+        VIEW_TOTALS[view] = VIEW_TOTALS.get(view, 0) + n
     return len(order)
 
 
@@ -103,10 +120,14 @@ def main(argv):
         total += n
     if total != manifest["counts"]["samples"]:
         errors.append(f"{total} samples in the shards, manifest counts {manifest['counts']['samples']}")
+    for view, counts in manifest["counts"]["views"].items():
+        if VIEW_TOTALS.get(view, 0) != counts["samples"]:
+            errors.append(f"{VIEW_TOTALS.get(view, 0)} {view} samples in the shards, manifest counts {counts['samples']}")
     for e in errors:
         print("ERROR:", e)
     if not quiet:
-        print(f"{len(manifest['shards'])} shard(s), {total} samples, {len(errors)} error(s)")
+        per_view = ", ".join(f"{v} {n}" for v, n in sorted(VIEW_TOTALS.items()))
+        print(f"{len(manifest['shards'])} shard(s), {total} samples ({per_view}), {len(errors)} error(s)")
     return 0 if not errors else 1
 
 

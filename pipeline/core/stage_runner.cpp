@@ -188,7 +188,7 @@ int run_stage_main(Stage& stage, int argc, char** argv) {
   std::vector<std::string> log_dirs;
   std::vector<std::string> overrides;
   int threads = 0;
-  bool quiet = false, verbose = false, print_config_hash = false;
+  bool quiet = false, verbose = false, print_config_hash = false, print_needed = false;
   app.add_option("--config", config_path,
                  "YAML configuration (default: configs/default.yaml; every key is documented there)");
   app.add_option("--out", out_root, "Output root: results go to OUT/<log_id>/" + stage.name() + "/");
@@ -203,6 +203,9 @@ int run_stage_main(Stage& stage, int argc, char** argv) {
   app.add_flag("--print-config-hash", print_config_hash,
                "Print the hash of the config sections this stage reads, and exit (used by make to "
                "decide what is stale)");
+  app.add_flag("--print-needed", print_needed,
+               "Print yes or no: whether the config's viewpoint (bev, egoview or both) needs this stage, "
+               "and exit (make skips the stages a viewpoint does not need)");
   app.set_version_flag("--version", std::string(kToolVersion));
   stage.add_options(app);
   app.add_option("logs", log_dirs, "Raw log folders (each named by its log id)");
@@ -236,6 +239,15 @@ int run_stage_main(Stage& stage, int argc, char** argv) {
   if (print_config_hash) {
     std::printf("%s\n", config.hash_of(stage.config_sections()).c_str());
     return 0;
+  }
+  if (print_needed) {
+    try {
+      std::printf("%s\n", stage.needed_for(viewpoint_of(config)) ? "yes" : "no");
+      return 0;
+    } catch (const std::exception& e) {
+      std::fprintf(stderr, "%s: error: %s\n", program.c_str(), one_line(e.what()).c_str());
+      return 2;
+    }
   }
   if (out_root.empty() || log_dirs.empty()) {
     std::fprintf(stderr, "%s: error: --out and at least one LOG_DIR are required (see --help)\n", program.c_str());

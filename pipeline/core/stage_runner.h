@@ -22,6 +22,7 @@
 
 #include "core/config.h"
 #include "core/manifest.h"
+#include "core/viewpoint.h"
 
 namespace tbv {
 
@@ -55,6 +56,9 @@ class Stage {
   virtual std::vector<std::string> config_sections() const = 0;
   /// Earlier stages whose records must be ok (their record files are hashed as inputs).
   virtual std::vector<std::string> upstream_stages() const { return {}; }
+  /// Whether a corpus of this viewpoint needs the stage (make skips it otherwise; run directly,
+  /// a stage always runs). Ingest serves every view.
+  virtual bool needed_for(Viewpoint /*viewpoint*/) const { return true; }
   /// Extra command-line options of this stage.
   virtual void add_options(CLI::App& /*app*/) {}
   /// Processes one log. Throws tbv::Error on any problem with this log.

@@ -6,6 +6,7 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
+#include <cmath>
 
 #include "core/error.h"
 #include "core/files.h"
@@ -24,16 +25,19 @@ namespace {
 
 const cv::Scalar kMagenta(255, 0, 255);
 
-cv::Mat tile_of(const fs::path& file, int tile_px) {
+/// The image scaled to `size` (a dark tile when the file does not exist).
+cv::Mat tile_of(const fs::path& file, cv::Size size) {
   std::error_code ec;
-  if (!fs::exists(file, ec)) return cv::Mat(tile_px, tile_px, CV_8UC3, cv::Scalar(40, 40, 40));
+  if (!fs::exists(file, ec)) return cv::Mat(size, CV_8UC3, cv::Scalar(40, 40, 40));
   cv::Mat image = image::read_image(file);
   if (image.channels() == 1) cv::cvtColor(image, image, cv::COLOR_GRAY2RGB);
   if (image.channels() == 4) cv::cvtColor(image, image, cv::COLOR_RGBA2RGB);
   cv::Mat tile;
-  cv::resize(image, tile, cv::Size(tile_px, tile_px), 0, 0, cv::INTER_AREA);
+  cv::resize(image, tile, size, 0, 0, cv::INTER_AREA);
   return tile;
 }
+
+cv::Mat tile_of(const fs::path& file, int tile_px) { return tile_of(file, cv::Size(tile_px, tile_px)); }
 
 void caption(cv::Mat& tile, const std::string& text) {
   cv::rectangle(tile, cv::Point(0, 0), cv::Point(tile.cols, 18), cv::Scalar(0, 0, 0), cv::FILLED);
@@ -102,6 +106,38 @@ cv::Mat frame_row(const fs::path& out_root, const FrameRef& ref, int tile_px) {
   return row;
 }
 
+/// The frame's ego-view row (camera image | map | blend | the gated negatives), tiles as wide
+/// as the BEV row's and as tall as the camera's aspect needs; empty when the frame has none.
+cv::Mat ego_frame_row(const fs::path& out_root, const FrameRef& ref, int tile_px) {
+  const fs::path dir = out_root / ref.log_id / "egoview";
+  const std::string ts = std::to_string(ref.frame.timestamp_ns);
+  std::error_code ec;
+  if (!fs::exists(dir / (ts + ".ego_sensor.jpg"), ec)) return {};
+  const cv::Mat full = image::read_image(dir / (ts + ".ego_sensor.jpg"));
+  const cv::Size size(tile_px, static_cast<int>(std::lround(static_cast<double>(tile_px) * full.rows / full.cols)));
+  cv::Mat sensor = tile_of(dir / (ts + ".ego_sensor.jpg"), size);
+  cv::Mat map = tile_of(dir / (ts + ".ego_map.png"), size);
+  cv::Mat blend;
+  cv::addWeighted(sensor, 0.5, map, 0.5, 0.0, blend);
+  cv::Mat gray;
+  cv::cvtColor(map, gray, cv::COLOR_RGB2GRAY);
+  sensor.copyTo(blend, gray == 0);  // the image where the map draws nothing
+  caption(sensor, "front camera " + ts);
+  caption(map, "ego map (no_change)");
+  caption(blend, "blend");
+  std::vector<cv::Mat> tiles = {sensor, map, blend};
+  for (ChangeType type : kAllVariants) {
+    if (type == ChangeType::NoChange) continue;
+    const std::string name(to_string(type));
+    cv::Mat tile = tile_of(dir / (ts + "." + name + ".ego_map.png"), size);
+    caption(tile, name);
+    tiles.push_back(tile);
+  }
+  cv::Mat row;
+  cv::hconcat(tiles, row);
+  return row;
+}
+
 std::string html_escape(const std::string& text) {
   std::string out;
   for (char c : text) {
@@ -131,9 +167,10 @@ std::string html_page(const json& manifest, const json& accuracy, const std::vec
       {"samples", std::to_string(counts["samples"].get<int>())},
       {"shards", std::to_string(manifest["shards"].size())}};
   std::vector<std::pair<std::string, std::string>> yields;
-  for (const auto& [variant, row] : manifest["yields"]["corpus"].items())
-    yields.emplace_back(variant, fmt::format("{} ({:.1f} % of frames)", row["examples"].get<int>(),
-                                             100.0 * row["share_of_frames"].get<double>()));
+  for (const auto& [view, view_yields] : manifest["yields"].items())
+    for (const auto& [variant, row] : view_yields["corpus"].items())
+      yields.emplace_back(view + " " + variant, fmt::format("{} ({:.1f} % of frames)", row["examples"].get<int>(),
+                                                            100.0 * row["share_of_frames"].get<double>()));
   std::string html =
       "<!doctype html><html><head><meta charset=\"utf-8\"><title>tbvgen corpus report</title>"
       "<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse;margin:1em 0}"
@@ -141,7 +178,7 @@ std::string html_page(const json& manifest, const json& accuracy, const std::vec
       "<h1>tbvgen corpus report</h1>\n<p>tool version " +
       manifest["tool_version"].get<std::string>() + ", config " + manifest["config_hash"].get<std::string>().substr(0, 12) +
       "</p>\n<h2>Corpus</h2>\n" + table(overview, "what", "count") + "<h2>Yields</h2>\n" +
-      table(yields, "variant", "frames where it exists");
+      table(yields, "view and variant", "frames where it exists");
   if (!accuracy.is_null()) {
     std::vector<std::pair<std::string, std::string>> rows;
     for (const auto& [k, v] : accuracy.items())
@@ -153,7 +190,9 @@ std::string html_page(const json& manifest, const json& accuracy, const std::vec
     for (const auto& f : manifest["failed_logs"]) rows.emplace_back(f["log_id"], f["error"]);
     html += "<h2>Failed logs</h2>\n" + table(rows, "log", "error");
   }
-  html += "<h2>Frames</h2>\n<p>sensor | map | blend | the six negatives (change outlined in magenta)</p>\n";
+  html += "<h2>Frames</h2>\n<p>BEV: sensor | map | blend | the six negatives (change outlined in magenta); "
+          "below it, when the corpus has the ego-view: front camera | ego map | blend | the negatives that pass "
+          "the ego-view gate</p>\n";
   for (const auto& t : thumbs) html += "<p><img src=\"" + t + "\" alt=\"" + t + "\"></p>\n";
   return html + "</body></html>\n";
 }
@@ -177,7 +216,15 @@ void write_corpus_report(const fs::path& out_root, const ReportOptions& options)
   std::vector<cv::Mat> rows;
   std::vector<std::string> thumbs;
   for (const FrameRef& ref : pick_frames(out_root, manifest, options.frames)) {
-    rows.push_back(frame_row(out_root, ref, options.tile_px));
+    // A corpus of one viewpoint has only that row.
+    std::vector<cv::Mat> views;
+    std::error_code ec;
+    const fs::path bev_sensor = out_root / ref.log_id / "ortho" / (std::to_string(ref.frame.timestamp_ns) + ".sensor.jpg");
+    if (fs::exists(bev_sensor, ec)) views.push_back(frame_row(out_root, ref, options.tile_px));
+    if (cv::Mat ego = ego_frame_row(out_root, ref, options.tile_px); !ego.empty()) views.push_back(ego);
+    if (views.empty()) continue;
+    rows.emplace_back();
+    cv::vconcat(views, rows.back());
     const std::string name = "thumbs/" + ref.log_id + "_" + std::to_string(ref.frame.timestamp_ns) + ".jpg";
     image::write_jpeg(report / name, rows.back(), 85);
     thumbs.push_back(name);
@@ -192,7 +239,7 @@ void write_corpus_report(const fs::path& out_root, const ReportOptions& options)
 
 int run_report_main(int argc, char** argv) {
   CLI::App app("Writes OUT/report/: a contact sheet of a few frames (sensor | map | blend | the six negatives with "
-               "the change outlined) and index.html with the corpus counts, yields and accuracy figures.",
+               "the change outlined, and the same in the ego-view when the corpus has it) and index.html with the corpus counts, yields and accuracy figures.",
                "tbv-report");
   std::string out_root;
   ReportOptions options;

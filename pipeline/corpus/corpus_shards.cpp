@@ -29,7 +29,7 @@ ShardOptions ShardOptions::from_config(const Config& config) {
   options.prefix = config.get_or<std::string>("shard.prefix", options.prefix);
   options.max_samples_per_shard = config.get_or<std::size_t>("shard.max_samples_per_shard", options.max_samples_per_shard);
   options.max_bytes_per_shard = config.get_or<std::uint64_t>("shard.max_bytes_per_shard", options.max_bytes_per_shard);
-  options.required_stages = config.get_or("shard.required_stages", options.required_stages);
+  options.viewpoint = viewpoint_of(config);
   options.default_split = config.get_or<std::string>("shard.default_split", options.default_split);
   options.eval_splits_only_no_change =
       config.get_or<bool>("shard.eval_splits_only_no_change", options.eval_splits_only_no_change);
@@ -37,6 +37,13 @@ ShardOptions ShardOptions::from_config(const Config& config) {
   TBV_CHECK(!options.prefix.empty() && is_valid_log_id(options.prefix), config.origin(),
             "shard.prefix must be a plain file-name prefix");
   return options;
+}
+
+std::vector<std::string> ShardOptions::required_stages() const {
+  std::vector<std::string> stages = {"ingest"};
+  if (includes_bev(viewpoint)) stages.insert(stages.end(), {"groundmesh", "ortho", "rasterize", "perturb"});
+  if (includes_egoview(viewpoint)) stages.push_back("egoview");
+  return stages;
 }
 
 std::string split_of_log_dir(const fs::path& log_dir, const std::string& fallback) {
@@ -60,7 +67,10 @@ struct Sample {
   std::vector<Member> members;
   std::string json_text;
   std::string split;
+  std::string view;  // "bev" or "egoview"
   ChangeType variant = ChangeType::NoChange;
+  bool has_real_change_label = false;
+  std::string real_change_category;
   std::uint64_t tar_bytes() const {
     std::uint64_t total = TarWriter::member_size(json_text.size());
     for (const auto& m : members) total += TarWriter::member_size(m.bytes);
@@ -89,66 +99,162 @@ Member member(const std::string& suffix, const fs::path& file) {
   return {suffix, file, bytes};
 }
 
-/// Real-change labels of a log (rasterize/labels.json), keyed by frame timestamp.
-std::map<std::int64_t, json> load_frame_labels(const fs::path& rasterize_dir) {
+/// Real-change labels of a view (rasterize/labels.json or egoview/labels.json), keyed by frame
+/// timestamp; each entry carries the flattened verdict (is_match, category, class_index).
+std::map<std::int64_t, json> load_frame_labels(const fs::path& stage_dir) {
   std::map<std::int64_t, json> labels;
-  const auto doc = read_json_if_exists(rasterize_dir / "labels.json");
+  const auto doc = read_json_if_exists(stage_dir / "labels.json");
   if (!doc) return labels;
   const json& frames = doc->is_object() && doc->contains("frames") ? (*doc)["frames"] : *doc;
   for (const auto& frame : frames) labels[frame.at("timestamp_ns").get<std::int64_t>()] = frame;
   return labels;
 }
 
+/// Yields of one view: frames it covers and, per variant, frames where the variant exists.
+struct ViewYields {
+  std::size_t frames = 0;
+  std::map<std::string, std::size_t> variants;
+};
+
 struct LogSamples {
   std::vector<Sample> samples;
   std::size_t frames = 0;
-  std::map<std::string, std::size_t> yields;  // variant -> frames where it exists
+  std::map<std::string, ViewYields> yields;  // "bev" / "egoview"
   json stage_records = json::object();
 };
 
+/// What the BEV and ego-view samples of a frame share.
+struct FrameContext {
+  const CorpusLog& log;
+  const ShardFrame& frame;
+  bool eval_split;
+};
+
+json base_sample_json(const FrameContext& f, ChangeType variant, std::string_view view) {
+  return {{"log_id", f.log.log_id},
+          {"timestamp_ns", f.frame.timestamp_ns},
+          {"viewpoint", view},
+          {"variant", to_string(variant)},
+          {"class_index", class_index(variant)},
+          {"split", f.log.split},
+          {"pose_city_SE3_ego", pose_json(f.frame.city_SE3_ego)},
+          {"is_match", variant == ChangeType::NoChange}};
+}
+
+/// A real-change label makes the no_change sample's is_match the label's verdict.
+void attach_label(json& sample_json, const std::map<std::int64_t, json>& labels, std::int64_t ts) {
+  const auto it = labels.find(ts);
+  if (it == labels.end()) return;
+  sample_json["real_change_label"] = it->second;
+  if (it->second.contains("is_match")) sample_json["is_match"] = it->second["is_match"];
+}
+
+/// Counts the variant in the yields and adds the sample unless the split keeps only no_change.
+void add_sample(LogSamples& result, const FrameContext& f, ChangeType variant, const std::string& key_suffix,
+                std::vector<Member> members, json sample_json, const ShardOptions& options) {
+  const std::string view = sample_json["viewpoint"];
+  ++result.yields[view].variants[std::string(to_string(variant))];
+  if (f.eval_split && options.eval_splits_only_no_change && variant != ChangeType::NoChange) return;
+  Sample sample;
+  sample.key = f.log.log_id + "/" + std::to_string(f.frame.timestamp_ns) + key_suffix;
+  sample.split = f.log.split;
+  sample.view = view;
+  sample.variant = variant;
+  sample.members = std::move(members);
+  if (sample_json.contains("real_change_label")) {
+    sample.has_real_change_label = true;
+    sample.real_change_category = sample_json["real_change_label"].value("category", "none");
+  }
+  sample_json["key"] = sample.key;
+  sample.json_text = sample_json.dump(2) + "\n";
+  result.samples.push_back(std::move(sample));
+}
+
+/// The BEV samples of a frame: the orthoimage with the positive raster and each ok negative.
+void add_bev_samples(LogSamples& result, const FrameContext& f, const std::map<std::int64_t, json>& labels,
+                     const ShardOptions& options) {
+  const fs::path& out = f.log.out_dir;
+  const std::string ts = std::to_string(f.frame.timestamp_ns);
+  const Member sensor = member(".sensor.jpg", out / "ortho" / (ts + ".sensor.jpg"));
+  const Member valid = member(".valid.png", out / "ortho" / (ts + ".valid.png"));
+  ++result.yields["bev"].frames;
+  for (ChangeType variant : kAllVariants) {
+    const std::string name(to_string(variant));
+    json sample_json = base_sample_json(f, variant, "bev");
+    fs::path map_png;
+    if (variant == ChangeType::NoChange) {
+      map_png = out / "rasterize" / (ts + ".map.png");
+      attach_label(sample_json, labels, f.frame.timestamp_ns);
+    } else {
+      const auto sidecar = read_json_if_exists(out / "perturb" / (ts + "." + name + ".json"));
+      if (!sidecar || sidecar->value("status", "") != "ok") continue;
+      map_png = out / "perturb" / (ts + "." + name + ".map.png");
+      sample_json["sidecar"] = *sidecar;
+    }
+    add_sample(result, f, variant, "__" + name, {sensor, valid, member(".map.png", map_png)}, std::move(sample_json),
+               options);
+  }
+}
+
+/// The ego-view samples of a frame the egoview stage rendered: the camera image with the
+/// positive ego map and each negative that passed the ego-view gate.
+void add_ego_samples(LogSamples& result, const FrameContext& f, const json& ego_frame,
+                     const std::map<std::int64_t, json>& labels, const ShardOptions& options) {
+  if (ego_frame.value("status", "") != "ok") return;
+  const fs::path dir = f.log.out_dir / "egoview";
+  const std::string ts = std::to_string(f.frame.timestamp_ns);
+  const Member sensor = member(".ego_sensor.jpg", dir / (ts + ".ego_sensor.jpg"));
+  ++result.yields["egoview"].frames;
+  for (ChangeType variant : kAllVariants) {
+    const std::string name(to_string(variant));
+    json sample_json = base_sample_json(f, variant, "egoview");
+    sample_json["camera_timestamp_ns"] = ego_frame.at("camera_timestamp_ns");
+    fs::path map_png;
+    if (variant == ChangeType::NoChange) {
+      map_png = dir / (ts + ".ego_map.png");
+      attach_label(sample_json, labels, f.frame.timestamp_ns);
+    } else {
+      const auto sidecar = read_json_if_exists(dir / (ts + "." + name + ".json"));
+      if (!sidecar || sidecar->value("/egoview/status"_json_pointer, std::string()) != "ok") continue;
+      map_png = dir / (ts + "." + name + ".ego_map.png");
+      sample_json["sidecar"] = *sidecar;
+    }
+    add_sample(result, f, variant, "__ego__" + name, {sensor, member(".ego_map.png", map_png)},
+               std::move(sample_json), options);
+  }
+}
+
+/// egoview/frames.json by frame timestamp.
+std::map<std::int64_t, json> load_ego_frames(const fs::path& egoview_dir) {
+  const fs::path path = egoview_dir / "frames.json";
+  const auto doc = read_json_if_exists(path);
+  TBV_CHECK(doc && doc->contains("frames"), path.string(), "missing or without a frames list");
+  std::map<std::int64_t, json> frames;
+  for (const auto& frame : (*doc)["frames"]) frames[frame.at("timestamp_ns").get<std::int64_t>()] = frame;
+  return frames;
+}
+
 LogSamples collect_log_samples(const CorpusLog& log, const ShardOptions& options) {
   LogSamples result;
-  for (const auto& stage : options.required_stages) {
+  for (const auto& stage : options.required_stages()) {
     const StageRecord record = require_ok_record(log.out_dir / stage);
     result.stage_records[stage] = sha256_file(record_path(log.out_dir / stage));
   }
   const IngestShard shard = load_ingest_shard(log.out_dir / "ingest");
-  const auto labels = load_frame_labels(log.out_dir / "rasterize");
+  const bool bev = includes_bev(options.viewpoint), ego = includes_egoview(options.viewpoint);
+  const auto bev_labels = bev ? load_frame_labels(log.out_dir / "rasterize") : std::map<std::int64_t, json>{};
+  const auto ego_labels = ego ? load_frame_labels(log.out_dir / "egoview") : std::map<std::int64_t, json>{};
+  const auto ego_frames = ego ? load_ego_frames(log.out_dir / "egoview") : std::map<std::int64_t, json>{};
   const bool eval_split = log.split == "val" || log.split == "test";
   for (const ShardFrame& frame : shard.frames) {
     ++result.frames;
-    const std::string ts = std::to_string(frame.timestamp_ns);
-    const Member sensor = member(".sensor.jpg", log.out_dir / "ortho" / (ts + ".sensor.jpg"));
-    const Member valid = member(".valid.png", log.out_dir / "ortho" / (ts + ".valid.png"));
-    for (ChangeType variant : kAllVariants) {
-      const std::string name(to_string(variant));
-      json sample_json = {{"log_id", log.log_id},          {"timestamp_ns", frame.timestamp_ns},
-                          {"variant", name},               {"class_index", class_index(variant)},
-                          {"split", log.split},            {"pose_city_SE3_ego", pose_json(frame.city_SE3_ego)},
-                          {"is_match", variant == ChangeType::NoChange}};
-      fs::path map_png;
-      if (variant == ChangeType::NoChange) {
-        map_png = log.out_dir / "rasterize" / (ts + ".map.png");
-        if (const auto it = labels.find(frame.timestamp_ns); it != labels.end()) {
-          sample_json["real_change_label"] = it->second;
-          if (it->second.contains("is_match")) sample_json["is_match"] = it->second["is_match"];
-        }
-      } else {
-        const auto sidecar = read_json_if_exists(log.out_dir / "perturb" / (ts + "." + name + ".json"));
-        if (!sidecar || sidecar->value("status", "") != "ok") continue;
-        map_png = log.out_dir / "perturb" / (ts + "." + name + ".map.png");
-        sample_json["sidecar"] = *sidecar;
-      }
-      ++result.yields[name];
-      if (eval_split && options.eval_splits_only_no_change && variant != ChangeType::NoChange) continue;
-      Sample sample;
-      sample.key = log.log_id + "/" + ts + "__" + name;
-      sample.split = log.split;
-      sample.variant = variant;
-      sample.members = {sensor, valid, member(".map.png", map_png)};
-      sample_json["key"] = sample.key;
-      sample.json_text = sample_json.dump(2) + "\n";
-      result.samples.push_back(std::move(sample));
+    const FrameContext f{log, frame, eval_split};
+    if (bev) add_bev_samples(result, f, bev_labels, options);
+    if (ego) {
+      const auto it = ego_frames.find(frame.timestamp_ns);
+      TBV_CHECK(it != ego_frames.end(), (log.out_dir / "egoview" / "frames.json").string(),
+                "frame {} is missing", frame.timestamp_ns);
+      add_ego_samples(result, f, it->second, ego_labels, options);
     }
   }
   return result;
@@ -206,6 +312,37 @@ void remove_stale_shards(const fs::path& shard_dir, const json& listed) {
   for (const auto& path : stale) fs::remove(path, ec);
 }
 
+/// Corpus-wide counts and yields of one view.
+struct ViewTotals {
+  std::size_t frames = 0, samples = 0;
+  std::map<std::string, std::size_t> samples_per_variant, frames_per_real_change_category, examples;
+  json per_log = json::object();
+
+  void add_log(const std::string& log_id, const ViewYields& yields) {
+    frames += yields.frames;
+    for (const auto& [variant, n] : yields.variants) examples[variant] += n;
+    per_log[log_id] = {{"frames", yields.frames}, {"variants", yields.variants}};
+  }
+  void add_sample(const Sample& s) {
+    ++samples;
+    ++samples_per_variant[std::string(to_string(s.variant))];
+    if (s.has_real_change_label) ++frames_per_real_change_category[s.real_change_category];
+  }
+  json counts_json() const {
+    return {{"frames", frames},
+            {"samples", samples},
+            {"samples_per_variant", samples_per_variant},
+            {"frames_per_real_change_category", frames_per_real_change_category}};
+  }
+  json yields_json() const {
+    json corpus = json::object();
+    for (const auto& [variant, n] : examples)
+      corpus[variant] = {{"examples", n},
+                         {"share_of_frames", frames ? static_cast<double>(n) / static_cast<double>(frames) : 0.0}};
+    return {{"frames", frames}, {"corpus", corpus}, {"per_log", per_log}};
+  }
+};
+
 }  // namespace
 
 CorpusResult write_corpus(const std::vector<CorpusLog>& input_logs, const fs::path& out_root,
@@ -214,23 +351,19 @@ CorpusResult write_corpus(const std::vector<CorpusLog>& input_logs, const fs::pa
   std::sort(logs.begin(), logs.end(), [](const auto& a, const auto& b) { return a.log_id < b.log_id; });
 
   CorpusResult result;
-  json log_entries = json::array(), failed = json::array(), per_log_yields = json::object();
+  json log_entries = json::array(), failed = json::array();
   std::vector<Sample> samples;
-  std::map<std::string, std::size_t> corpus_yields, frames_per_split, samples_per_split, samples_per_variant,
-      per_category;
+  std::map<std::string, std::size_t> frames_per_split, samples_per_split;
+  std::map<std::string, ViewTotals> views;
   for (const auto& log : logs) {
     try {
       LogSamples log_samples = collect_log_samples(log, options);
       result.frames += log_samples.frames;
       frames_per_split[log.split] += log_samples.frames;
-      for (const auto& [variant, n] : log_samples.yields) corpus_yields[variant] += n;
-      per_log_yields[log.log_id] = log_samples.yields;
+      for (const auto& [view, yields] : log_samples.yields) views[view].add_log(log.log_id, yields);
       for (const auto& s : log_samples.samples) {
         ++samples_per_split[s.split];
-        ++samples_per_variant[std::string(to_string(s.variant))];
-        const json sample_json = json::parse(s.json_text);
-        if (sample_json.contains("real_change_label"))
-          ++per_category[sample_json["real_change_label"].value("category", "none")];
+        views[s.view].add_sample(s);
       }
       log_entries.push_back({{"log_id", log.log_id}, {"status", "ok"}, {"split", log.split},
                              {"frames", log_samples.frames}, {"samples", log_samples.samples.size()},
@@ -260,14 +393,16 @@ CorpusResult write_corpus(const std::vector<CorpusLog>& input_logs, const fs::pa
   }
   remove_stale_shards(shard_dir, shards);
 
-  json corpus_yield_table = json::object();
-  for (const auto& [variant, n] : corpus_yields)
-    corpus_yield_table[variant] = {{"examples", n},
-                                   {"share_of_frames", result.frames ? static_cast<double>(n) / result.frames : 0.0}};
+  json samples_per_view = json::object(), yields = json::object();
+  for (const auto& [view, totals] : views) {
+    samples_per_view[view] = totals.counts_json();
+    yields[view] = totals.yields_json();
+  }
   result.manifest = {
-      {"format", "tbvgen.corpus_manifest/1"},
+      {"format", "tbvgen.corpus_manifest/2"},
       {"tool_version", kToolVersion},
       {"config_hash", config_hash},
+      {"viewpoint", to_string(options.viewpoint)},
       {"shard_dir", "shards"},
       {"shards", shards},
       {"logs", log_entries},
@@ -279,9 +414,8 @@ CorpusResult write_corpus(const std::vector<CorpusLog>& input_logs, const fs::pa
         {"samples", samples.size()},
         {"frames_per_split", frames_per_split},
         {"samples_per_split", samples_per_split},
-        {"samples_per_variant", samples_per_variant},
-        {"frames_per_real_change_category", per_category}}},
-      {"yields", {{"corpus", corpus_yield_table}, {"per_log", per_log_yields}}},
+        {"views", samples_per_view}}},
+      {"yields", yields},
   };
   result.samples = samples.size();
   result.shards = shards.size();
@@ -294,13 +428,17 @@ std::string corpus_summary(const CorpusResult& result) {
                                  result.logs_failed, result.frames, result.samples, result.shards);
   const json& counts = result.manifest["counts"];
   for (const auto& [split, n] : counts["samples_per_split"].items()) text += fmt::format("  split {:<6} {:>8} samples\n", split, n.get<std::size_t>());
-  text += "  yields (frames where the variant exists / share of frames):\n";
-  for (ChangeType type : kAllVariants) {
-    const std::string name(to_string(type));
-    const json& table = result.manifest["yields"]["corpus"];
-    const std::size_t n = table.contains(name) ? table[name]["examples"].get<std::size_t>() : 0;
-    text += fmt::format("    {:<32} {:>8} {:>6.1f}%\n", name, n,
-                        result.frames ? 100.0 * static_cast<double>(n) / result.frames : 0.0);
+  for (const auto& [view, yields] : result.manifest["yields"].items()) {
+    const std::size_t frames = yields["frames"].get<std::size_t>();
+    text += fmt::format("  {} yields over {} frames (frames where the variant exists / share of frames):\n", view,
+                        frames);
+    for (ChangeType type : kAllVariants) {
+      const std::string name(to_string(type));
+      const json& table = yields["corpus"];
+      const std::size_t n = table.contains(name) ? table[name]["examples"].get<std::size_t>() : 0;
+      text += fmt::format("    {:<32} {:>8} {:>6.1f}%\n", name, n,
+                          frames ? 100.0 * static_cast<double>(n) / static_cast<double>(frames) : 0.0);
+    }
   }
   for (const auto& f : result.manifest["failed_logs"])
     text += fmt::format("  FAILED {}: {}\n", f["log_id"].get<std::string>(), f["error"].get<std::string>());
@@ -309,9 +447,10 @@ std::string corpus_summary(const CorpusResult& result) {
 
 int run_shard_main(int argc, char** argv) {
   CLI::App app(
-      "Packs the per-frame outputs of every log (ortho, rasterize, perturb) into WebDataset tar shards "
-      "OUT/shards/<prefix>-%06d.tar and writes the corpus manifest OUT/manifest.json. Logs whose stages did not "
-      "all succeed are listed in the manifest as failed, with their error.",
+      "Packs the per-frame outputs of every log into WebDataset tar shards OUT/shards/<prefix>-%06d.tar and "
+      "writes the corpus manifest OUT/manifest.json: BEV samples (ortho, rasterize, perturb) and ego-view samples "
+      "(egoview), as the config's viewpoint (bev, egoview, both) says. Logs whose stages did not all succeed are "
+      "listed in the manifest as failed, with their error.",
       "tbv-shard");
   std::string config_path, out_root;
   std::vector<std::string> log_dirs;
@@ -332,7 +471,8 @@ int run_shard_main(int argc, char** argv) {
   init_logging("tbv-shard", quiet ? Verbosity::Quiet : Verbosity::Normal);
   try {
     const Config config = Config::load_file(config_path.empty() ? default_config_path() : fs::path(config_path));
-    const std::vector<std::string> sections = {"ingest", "bev", "groundmesh", "ortho", "rasterize", "perturb", "shard"};
+    const std::vector<std::string> sections = {"viewpoint", "ingest",  "bev",     "groundmesh", "ortho",
+                                               "rasterize", "perturb", "egoview", "labels",     "shard"};
     if (print_config_hash) {
       std::printf("%s\n", config.hash_of(sections).c_str());
       return 0;

@@ -1,9 +1,13 @@
 #pragma once
-// The shard stage: packs every (frame, variant) sample of every successful log into
+// The shard stage: packs every (frame, view, variant) sample of every successful log into
 // WebDataset tar shards and writes the corpus manifest, the commit record of a corpus.
 //
-//   OUT/shards/<prefix>-000000.tar ...   samples <log_id>/<ts>__<variant>.{sensor.jpg,valid.png,map.png,json}
+//   OUT/shards/<prefix>-000000.tar ...   BEV samples      <log_id>/<ts>__<variant>.{json,map.png,sensor.jpg,valid.png}
+//                                        ego-view samples <log_id>/<ts>__ego__<variant>.{json,ego_map.png,ego_sensor.jpg}
 //   OUT/manifest.json                    shards (sha256, bytes, samples), logs, counts, yields, failures
+//
+// The config's `viewpoint` (bev, egoview, both) says which views are packed and so which
+// stages a log needs (docs/stages/shard.md).
 //
 // Protocol: the old manifest is removed first, shards are written atomically one by one, shards
 // no longer listed are deleted, and the manifest is written last — a reader that sees a
@@ -16,6 +20,7 @@
 #include <vector>
 
 #include "core/config.h"
+#include "core/viewpoint.h"
 
 namespace tbv {
 
@@ -23,14 +28,15 @@ struct ShardOptions {
   std::string prefix = "tbv";
   std::size_t max_samples_per_shard = 1000;
   std::uint64_t max_bytes_per_shard = 1'000'000'000;
-  /// Per-log stages whose records must all be ok for a log to enter the corpus.
-  std::vector<std::string> required_stages = {"ingest", "groundmesh", "ortho", "rasterize", "perturb"};
+  Viewpoint viewpoint = Viewpoint::Both;
   /// Split of a log whose parent folder is not train/val/test.
   std::string default_split = "train";
   /// Real val/test logs keep only the no_change variant (the reference's evaluation protocol).
   bool eval_splits_only_no_change = true;
 
   static ShardOptions from_config(const Config& config);
+  /// Per-log stages whose records must all be ok for a log to enter the corpus.
+  std::vector<std::string> required_stages() const;
 };
 
 /// One input log: its raw folder (for the id and the split) and its outputs under OUT/<id>/.

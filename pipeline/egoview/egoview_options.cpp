@@ -28,6 +28,7 @@ EgoViewOptions EgoViewOptions::from_config(const Config& config) {
   o.draw_without_depth = config.get_or<bool>("egoview.draw_without_depth", o.draw_without_depth);
   o.gate_spacing_m = config.positive_or("egoview.gate_spacing_m", o.gate_spacing_m);
   o.gate_occlusion = config.get_or<bool>("egoview.gate_occlusion", o.gate_occlusion);
+  o.occlusion_aware_labels = config.get_or<bool>("egoview.occlusion_aware_labels", o.occlusion_aware_labels);
   return o;
 }
 

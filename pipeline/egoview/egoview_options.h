@@ -25,6 +25,7 @@ struct EgoViewOptions {
   bool draw_without_depth = false;    // pixels without LiDAR support: false = not drawn (reference)
   double gate_spacing_m = 0.10;       // changed geometry densified to this for the visibility gate
   bool gate_occlusion = true;         // the gate also requires the depth test (TbV: false)
+  bool occlusion_aware_labels = true; // a sample's real-change label uses the occlusion-aware visibility
 
   /// Reads egoview.* (every key optional, defaults above); tbv::Error naming the key.
   static EgoViewOptions from_config(const Config& config);

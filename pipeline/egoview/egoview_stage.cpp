@@ -2,6 +2,7 @@
 
 #include <fmt/format.h>
 #include <oneapi/tbb/parallel_for.h>
+#include <opencv2/imgproc.hpp>
 #include <spdlog/spdlog.h>
 
 #include <chrono>
@@ -43,7 +44,7 @@ struct FrameResult {
 
 json labels_entry(const AnnotatedLog* log, const IngestShard& shard, const ShardFrame& frame, const EgoFrameInputs& in,
                   const PinholeCamera& camera, const EgoViewScene& scene, const EgoViewOptions& options,
-                  const GroundRaster* ground) {
+                  const GroundRaster* ground, LabelRule rule) {
   VisibilityOptions reference;
   reference.ground = ground;
   VisibilityOptions occlusion = reference;
@@ -59,10 +60,35 @@ json labels_entry(const AnnotatedLog* log, const IngestShard& shard, const Shard
                                               reference);
   const FrameLabel occ = label_frame_ego_view(log, shard.log_id, frame.timestamp_ns, in.city_SE3_ego_image, camera, {},
                                               occlusion);
+  // The verdict a sample carries (flattened for tbv-shard, as rasterize's labels.json).
+  const RuleLabel& verdict = (options.occlusion_aware_labels ? occ : ref).rule(rule);
   return {{"timestamp_ns", frame.timestamp_ns},
           {"camera_timestamp_ns", in.image->timestamp_ns},
           {"reference", frame_labels_to_json(ref, log)},
-          {"occlusion_aware", frame_labels_to_json(occ, log)}};
+          {"occlusion_aware", frame_labels_to_json(occ, log)},
+          {"visibility", options.occlusion_aware_labels ? "occlusion_aware" : "reference"},
+          {"rule", std::string(label_rule_name(rule))},
+          {"is_match", verdict.is_match},
+          {"category", std::string(change_category_name(verdict.category))},
+          {"class_index", class_index(verdict.map_class)},
+          {"class_name", std::string(map_change_class_name(verdict.map_class))}};
+}
+
+/// preview/<ts>.png at half size: camera image | map | blend. The blend keeps the image where
+/// the map draws nothing, so unmapped road stays readable.
+void write_preview(const fs::path& staging_dir, std::int64_t ts, const std::string& jpeg, const cv::Mat& map,
+                   const std::string& where) {
+  const cv::Mat image = image::decode_jpeg(jpeg, where, 2);
+  cv::Mat small_map;
+  cv::resize(map, small_map, image.size(), 0, 0, cv::INTER_AREA);
+  cv::Mat blend;
+  cv::addWeighted(image, 0.5, small_map, 0.5, 0.0, blend);
+  cv::Mat drawn;
+  cv::cvtColor(small_map, drawn, cv::COLOR_RGB2GRAY);
+  image.copyTo(blend, drawn == 0);
+  cv::Mat strip;
+  cv::hconcat(std::vector<cv::Mat>{image, small_map, blend}, strip);
+  image::write_png(staging_dir / "preview" / fmt::format("{}.png", ts), strip, 6);
 }
 
 }  // namespace
@@ -104,6 +130,11 @@ std::string EgoViewStage::description() const {
          "(and labels.json when labels.annotations lists the log).";
 }
 
+void EgoViewStage::add_options(CLI::App& app) {
+  app.add_flag("--preview", preview_,
+               "Also write preview/<ts>.png per frame: camera image | ego map | blend, at half size");
+}
+
 StageOutcome EgoViewStage::run(const StageContext& context) {
   const MapStageInputs in = load_map_stage_inputs(context);
   const IngestShard& shard = in.shard;
@@ -135,7 +166,9 @@ StageOutcome EgoViewStage::run(const StageContext& context) {
     outcome.inputs.push_back(digest_file(file, file.parent_path()));
     annotated = annotations.find(shard.log_id);
   }
+  const LabelRule rule = label_rule_of(context.config);
 
+  if (preview_) fs::create_directories(context.staging_dir / "preview");
   std::vector<FrameResult> results(shard.frames.size());
   const bool have_camera = shard.cameras_present && shard.calibration.find_camera(options.camera) != nullptr;
   if (have_camera) {
@@ -165,6 +198,7 @@ StageOutcome EgoViewStage::run(const StageContext& context) {
       const std::string jpeg = read_file(image_path);
       r.inputs.push_back({fin.image->path, sha256_hex(jpeg), static_cast<std::uint64_t>(jpeg.size())});
       write_file_atomic(context.staging_dir / frame_file_name(ts, ".ego_sensor.jpg"), jpeg);
+      if (preview_) write_preview(context.staging_dir, ts, jpeg, positive, image_path.string());
 
       json changes = json::object();
       for (const Perturbation& p : perturb_frame(base, perturb_options, context.log_id, ts, perturb_hash)) {
@@ -211,7 +245,7 @@ StageOutcome EgoViewStage::run(const StageContext& context) {
                                     {"crosswalks", stats.crosswalk_px}};
       r.frame["changes"] = std::move(changes);
       if (annotated != nullptr)
-        r.labels = labels_entry(annotated, shard, frame, fin, camera, scene, options, ground_ptr);
+        r.labels = labels_entry(annotated, shard, frame, fin, camera, scene, options, ground_ptr, rule);
     });
   } else {
     for (std::size_t i = 0; i < shard.frames.size(); ++i)

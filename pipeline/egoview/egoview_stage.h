@@ -41,7 +41,12 @@ class EgoViewStage : public Stage {
   std::string description() const override;
   std::vector<std::string> config_sections() const override { return {"bev", "perturb", "egoview", "labels"}; }
   std::vector<std::string> upstream_stages() const override { return {"ingest"}; }
+  bool needed_for(Viewpoint viewpoint) const override { return includes_egoview(viewpoint); }
+  void add_options(CLI::App& app) override;
   StageOutcome run(const StageContext& context) override;
+
+ private:
+  bool preview_ = false;
 };
 
 }  // namespace tbv

@@ -4,6 +4,7 @@
 
 #include <cmath>
 
+#include "core/config.h"
 #include "core/error.h"
 #include "core/files.h"
 
@@ -77,6 +78,13 @@ void add_rule_json(json& out, const RuleLabel& label, LabelRule rule) {
 }  // namespace
 
 std::string_view label_rule_name(LabelRule rule) { return rule == LabelRule::reference ? "reference" : "paper"; }
+
+LabelRule label_rule_of(const Config& config) {
+  const std::string rule = config.get_or<std::string>("labels.rule", "paper");
+  if (rule == "paper") return LabelRule::paper;
+  if (rule == "reference") return LabelRule::reference;
+  fail(config.origin(), "key 'labels.rule' must be paper or reference (got '{}')", rule);
+}
 
 bool EventLabel::counts(LabelRule rule) const {
   const bool in_range = rule == LabelRule::reference ? in_range_reference : in_range_paper;

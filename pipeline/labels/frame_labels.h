@@ -25,10 +25,14 @@
 
 namespace tbv {
 
+class Config;
+
 inline constexpr double kLabelRadiusM = 20.0;
 
 enum class LabelRule { reference, paper };
 std::string_view label_rule_name(LabelRule rule);
+/// The config's labels.rule (paper or reference, default paper); tbv::Error naming the config.
+LabelRule label_rule_of(const Config& config);
 
 struct EventLabel {
   std::size_t event_index = 0;  // index into the log's events

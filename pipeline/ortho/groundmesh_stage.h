@@ -47,6 +47,7 @@ class GroundMeshStage : public Stage {
   std::string description() const override;
   std::vector<std::string> config_sections() const override { return {"groundmesh"}; }
   std::vector<std::string> upstream_stages() const override { return {"ingest"}; }
+  bool needed_for(Viewpoint viewpoint) const override { return includes_bev(viewpoint); }
   StageOutcome run(const StageContext& context) override;
 };
 

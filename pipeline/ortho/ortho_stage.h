@@ -29,6 +29,7 @@ class OrthoStage : public Stage {
   std::string description() const override;
   std::vector<std::string> config_sections() const override { return {"bev", "ortho"}; }
   std::vector<std::string> upstream_stages() const override { return {"ingest", "groundmesh"}; }
+  bool needed_for(Viewpoint viewpoint) const override { return includes_bev(viewpoint); }
   void add_options(CLI::App& app) override;
   StageOutcome run(const StageContext& context) override;
 

@@ -23,13 +23,6 @@ using nlohmann::json;
 
 constexpr int kPreviewPx = 400;
 
-LabelRule label_rule(const Config& config) {
-  const std::string rule = config.get_or<std::string>("labels.rule", "paper");
-  if (rule == "paper") return LabelRule::paper;
-  if (rule == "reference") return LabelRule::reference;
-  fail(config.origin(), "key 'labels.rule' must be paper or reference (got '{}')", rule);
-}
-
 /// labels.json: every frame's label under both rules, with the configured rule's verdict
 /// flattened into is_match / category / class_index / class_name for the shard stage.
 json labels_json(const AnnotatedLog& log, const IngestShard& shard, LabelRule rule) {
@@ -60,7 +53,7 @@ bool write_labels(const StageContext& context, const IngestShard& shard, StageOu
   outcome.inputs.push_back(digest_file(file, file.parent_path()));
   const AnnotatedLog* log = set.find(shard.log_id);
   if (log == nullptr) return false;
-  const json out = labels_json(*log, shard, label_rule(context.config));
+  const json out = labels_json(*log, shard, label_rule_of(context.config));
   write_file_atomic(context.staging_dir / "labels.json", out.dump(2) + "\n");
   return true;
 }

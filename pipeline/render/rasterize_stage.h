@@ -41,6 +41,7 @@ class RasterizeStage : public Stage {
   std::string description() const override;
   std::vector<std::string> config_sections() const override { return {"bev", "rasterize", "labels"}; }
   std::vector<std::string> upstream_stages() const override { return {"ingest"}; }
+  bool needed_for(Viewpoint viewpoint) const override { return includes_bev(viewpoint); }
   void add_options(CLI::App& app) override;
   StageOutcome run(const StageContext& context) override;
 

@@ -4,9 +4,11 @@
 #   2. a second run does nothing and says so;
 #   3. kill -9 at random points (KILLS times, default 5) then a resume -> byte-identical corpus;
 #   4. -j1 with one thread per stage -> byte-identical corpus;
-#   5. a changed perturb value re-runs exactly perturb (+ shard); a rebuilt rasterize binary
-#      re-runs exactly rasterize (+ shard);
-#   6. bad logs (truncated feather, missing camera, malformed map) fail with one-line reasons
+#   5. viewpoint both packs BEV and ego-view samples; viewpoint egoview skips the BEV stages
+#      and packs ego-view samples only; switching back re-runs nothing and gives the same corpus;
+#   6. a changed perturb value re-runs exactly perturb and egoview (+ shard); a rebuilt
+#      rasterize binary re-runs exactly rasterize (+ shard);
+#   7. bad logs (truncated feather, missing camera, malformed map) fail with one-line reasons
 #      in the manifest while every other log is complete.
 # Usage: corpus_test.sh BUILD_DIR [WORK_DIR]     (KILLS=N for more kill points: make stress)
 set -euo pipefail
@@ -76,18 +78,46 @@ check "resumed corpus after $kills kill -9 is byte-identical" same_corpus "$work
 TBV_THREADS=1 corpus "$work/C" -j1 > "$work/run_c.txt" 2>&1 || true
 check "-j1 / 1 thread corpus is byte-identical to -j2 / all threads" same_corpus "$work/A" "$work/C"
 
-# 5. staleness: a config value, then a rebuilt binary
+# 5. the viewpoint: both views are packed; egoview alone skips the BEV stages; back to both
+check "both views are in the shards, each sample with its own members" python3 - "$work/A/manifest.json" <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1]))
+views = m["counts"]["views"]
+print("  samples per view:", {v: c["samples"] for v, c in views.items()})
+ok = m["viewpoint"] == "both" and views["bev"]["samples"] > 0 and views["egoview"]["samples"] > 0
+ok = ok and views["egoview"]["samples_per_variant"].get("no_change", 0) == views["egoview"]["frames"]
+sys.exit(0 if ok else 1)
+PY
+cp "$work/config.yaml" "$work/ego_only.yaml"; echo "viewpoint: egoview" >> "$work/ego_only.yaml"
+make --no-print-directory -s corpus BUILD="$build" SKIP_BUILD=1 LOGS="$work/logs" OUT="$work/A" CONFIG="$work/ego_only.yaml" -j2 > "$work/run_ego.txt" 2>&1 || true
+ran=$(grep -oE '^\[corpus\] [^ ]+ [a-z]+: ok' "$work/run_ego.txt" | awk '{print $3}' | sort -u | tr -d ':' | xargs || true)
+skipped=$(grep -oE '^\[corpus\] [^ ]+ [a-z]+: not needed' "$work/run_ego.txt" | awk '{print $3}' | sort -u | tr -d ':' | xargs)
+check "viewpoint egoview runs no stage (all current) and skips the BEV stages (ran: '$ran', not needed: $skipped)" \
+  test -z "$ran" -a "$skipped" = "groundmesh ortho perturb rasterize"
+check "viewpoint egoview packs only ego-view samples" python3 - "$work/A/manifest.json" <<'PY'
+import json, sys
+m = json.load(open(sys.argv[1]))
+sys.exit(0 if m["viewpoint"] == "egoview" and list(m["counts"]["views"]) == ["egoview"] else 1)
+PY
+check "the ego-only corpus verifies" python3 scripts/verify_corpus.py "$work/A" --quiet
+corpus "$work/A" -j2 > "$work/run_both.txt" 2>&1 || true
+ran=$(grep -oE '^\[corpus\] [^ ]+ [a-z]+: ok' "$work/run_both.txt" | awk '{print $3}' | sort -u | tr -d ':' | xargs || true)
+check "back to viewpoint both: nothing re-runs, the corpus is the first one again (ran: '$ran')" \
+  bash -c "test -z '$ran' && cmp -s '$work/A/manifest.json' '$work/C/manifest.json'"
+
+# 6. staleness: a config value, then a rebuilt binary
 printf 'perturb:\n  max_attempts: 99\n' >> "$work/config.yaml"
 corpus "$work/A" -j2 > "$work/run_cfg.txt" 2>&1 || true
 ran=$(grep -oE '^\[corpus\] [^ ]+ [a-z]+: ok' "$work/run_cfg.txt" | awk '{print $3}' | sort -u | tr -d ':' | xargs)
-check "changed perturb.max_attempts re-runs exactly perturb (ran: $ran)" test "$ran" = "perturb"
+# The ego-view stage draws the same six changes, so it reads the perturb section too.
+check "changed perturb.max_attempts re-runs exactly perturb and egoview (ran: $ran)" test "$ran" = "egoview perturb"
 cp -r "$bin" "$work/bin2"
 printf 'rebuilt' >> "$work/bin2/tbv-rasterize"   # a different binary that still runs
 TBV_BIN_DIR="$work/bin2" corpus "$work/A" -j2 > "$work/run_bin.txt" 2>&1 || true
 ran=$(grep -oE '^\[corpus\] [^ ]+ [a-z]+: ok' "$work/run_bin.txt" | awk '{print $3}' | sort -u | tr -d ':' | xargs)
 check "a rebuilt tbv-rasterize re-runs exactly rasterize (ran: $ran)" test "$ran" = "rasterize"
 
-# 6. bad logs beside good ones
+# 7. bad logs beside good ones
 mkdir -p "$work/badlogs"
 for l in "$log1" "$log2"; do cp -r "$work/logs/$l" "$work/badlogs/"; done
 cp -r "$work/logs/$log1" "$work/badlogs/trunc_feather_log"
