@@ -6,5 +6,5 @@ tbv_add_library(sim
 
 # tbv-accuracy: the orthoimages of a simulated log against its ground truth.
 tbv_add_library(sim_accuracy
-  SOURCES ortho_accuracy.cpp
+  SOURCES ortho_accuracy.cpp ego_accuracy.cpp
   DEPS tbv_sim tbv_render tbv_log tbv_imageio tbv_core TBB::tbb opencv_imgproc)

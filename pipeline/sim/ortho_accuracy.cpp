@@ -16,6 +16,7 @@
 #include "formats/image_io.h"
 #include "log/ingest_shard.h"
 #include "map/ground_raster.h"
+#include "sim/ego_accuracy.h"
 #include "sim/world_texture.h"
 
 namespace tbv {
@@ -178,14 +179,18 @@ json accuracy_to_json(const std::string& log_id, const std::vector<FrameAccuracy
 int run_accuracy_main(int argc, char** argv) {
   CLI::App app("Measures the orthoimages of a simulated log against the simulator's ground truth and prints one "
                "JSON object: per-frame coverage (observed share of the canvas), PSNR over observed pixels "
-               "(psnr_db) and registration offset (offset_px, phase correlation), with their means.",
+               "(psnr_db) and registration offset (offset_px, phase correlation), with their means; when "
+               "OUT/<log_id>/egoview exists also the ego-view map's accuracy (\"egoview\", "
+               "ego_marking_on_paint, ego_corner_offset_px; see sim/ego_accuracy.h).",
                "tbv-accuracy");
-  std::string out_root, truth_dir, log_dir, config_path, write_path;
+  std::string out_root, truth_dir, log_dir, config_path, write_path, unoccluded_out;
   AccuracyOptions options;
   app.add_option("--out", out_root, "Output root of the pipeline run (OUT/<log_id>/ortho, ingest)")->required();
   app.add_option("--truth", truth_dir, "The log's ground-truth folder LOGS_ROOT/<log_id>.truth")->required();
   app.add_option("--config", config_path, "Config the run used (bev section; default configs/default.yaml)");
   app.add_option("--warmup-frames", options.warmup_frames, "Frames excluded from mean_after_warmup");
+  app.add_option("--ego-unoccluded-out", unoccluded_out,
+                 "Output root of a tbv-egoview run with egoview.occlusion=false (ego_occluded_marking_drawn)");
   app.add_option("--write", write_path, "Also write the JSON to this file (atomically)");
   app.add_option("log", log_dir, "The raw log folder (its name is the log id)")->required();
   app.set_version_flag("--version", std::string(kToolVersion));
@@ -202,7 +207,13 @@ int run_accuracy_main(int argc, char** argv) {
     const std::string log_id = dir.filename().string();
     const auto frames =
         measure_ortho_accuracy(out_root, truth_dir, dir, BevCanvasSpec::from_config(config), options);
-    const json result = accuracy_to_json(log_id, frames, options);
+    json result = accuracy_to_json(log_id, frames, options);
+    // The ego-view map, when tbv-egoview ran on the log (sim/ego_accuracy.h).
+    if (fs::exists(fs::path(out_root) / log_id / "egoview" / "frames.json")) {
+      result["egoview"] = measure_ego_accuracy(out_root, truth_dir, dir, config, unoccluded_out);
+      result["ego_marking_on_paint"] = result["egoview"]["mean"]["marking_on_paint"];
+      result["ego_corner_offset_px"] = result["egoview"]["mean"]["corner_offset_px"];
+    }
     std::printf("%s\n", result.dump(2).c_str());
     if (!write_path.empty()) write_file_atomic(write_path, result.dump(2) + "\n");
     return 0;

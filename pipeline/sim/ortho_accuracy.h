@@ -8,6 +8,9 @@
 //   psnr_db    PSNR over directly observed pixels (RGB, peak 255)
 //   offset_px  length of the sub-pixel shift that best aligns output and truth (phase
 //              correlation of the luminance, unobserved pixels set to the mean)
+// When OUT/<id>/egoview exists, run_accuracy_main adds the ego-view figures of
+// sim/ego_accuracy.h under "egoview" and copies ego_marking_on_paint / ego_corner_offset_px to
+// the top level.
 // It lives beside the simulator because it needs the truth; no production stage links it.
 #include <nlohmann/json.hpp>
 

@@ -5,6 +5,10 @@
 # Floors (after warm-up): registration offset < 1 px (2 cm); coverage > 80 % (valid share of the
 # window's ground);
 # PSNR above PSNR_FLOOR_DB (default 20 dB, see docs/stages/ortho.md for why).
+# The ego-view map (tbv-egoview on the same logs, measured by sim/ego_accuracy.h from the truth):
+# rendered marking pixels within 30 m on same-kind paint > 90 %, median crosswalk-corner offset
+# < EGO_CORNER_FLOOR_PX (default 3 px), markings drawn over parked cars < 2 % of the occluded
+# marking pixels, with at least EGO_MIN_HIDDEN_PX correctly hidden ones on the procedural log.
 #   accuracy_test.sh BUILD_DIR          writes BUILD_DIR/test-scratch/accuracy_test/*.json
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/../.." && pwd)
@@ -12,6 +16,17 @@ build=$(cd "${1:?usage: accuracy_test.sh BUILD_DIR}" && pwd)
 bin=$build/bin
 work=$build/test-scratch/accuracy_test
 floor=${PSNR_FLOOR_DB:-20}
+corner_floor=${EGO_CORNER_FLOOR_PX:-3}
+# Correctly hidden marking pixels required on the procedural log. 0 by default: the procedural
+# town parks its cars outside the drivable area, and in seed 5's 4 s no car stands between the
+# camera and a marking (docs/stages/egoview.md, "Accuracy on simulated logs").
+min_hidden=${EGO_MIN_HIDDEN_PX:-0}
+# The simulator paints (configs/sim.yaml texture:) single lines 0.15 m and the lines of a double
+# mark 0.12 m wide at +-0.15 m; the ego view draws every line egoview.line_width_m wide at
+# +-egoview.double_line_offset_m (defaults 0.15 m / 0.19 m, the TbV convention). The world's
+# geometry is drawn (0.12 m fits inside both line kinds) so that "on paint" measures the
+# registration, not the convention.
+ego_world=(--set egoview.line_width_m=0.12 --set egoview.double_line_offset_m=0.15)
 rm -rf "$work"; mkdir -p "$work"
 cd "$repo"
 sample=${TBV_SAMPLE_DATA:-$repo/../shared/data}/av2_sensor/7fab2350-7eaf-3b7e-a39d-6937a4c1bede
@@ -26,16 +41,37 @@ for id in "${logs[@]}"; do
   for stage in ingest groundmesh ortho; do
     "$bin/tbv-$stage" --config configs/test.yaml --out "$work/out" -q "$work/logs/$id"
   done
+  "$bin/tbv-egoview" --config configs/test.yaml "${ego_world[@]}" --out "$work/out" -q "$work/logs/$id"
+  # The same frames without the depth test: what "would be drawn" behind a parked car.
+  "$bin/tbv-ingest" --config configs/test.yaml --out "$work/out-unoccluded" -q "$work/logs/$id"
+  "$bin/tbv-egoview" --config configs/test.yaml "${ego_world[@]}" --set egoview.occlusion=false \
+    --out "$work/out-unoccluded" -q "$work/logs/$id"
   "$bin/tbv-accuracy" --config configs/test.yaml --out "$work/out" --truth "$work/logs/$id.truth" \
+    --ego-unoccluded-out "$work/out-unoccluded" \
     --write "$work/$id.json" "$work/logs/$id" > /dev/null
-  python3 - "$work/$id.json" "$floor" <<'PY' || status=1
+  python3 - "$work/$id.json" "$floor" "$corner_floor" "$([[ $id == "${logs[0]}" ]] && echo "$min_hidden" || echo 0)" \
+    "$([[ $id == "${logs[0]}" ]] && echo first || echo other)" \
+    <<'PY' || status=1
 import json, sys
-r = json.load(open(sys.argv[1])); floor = float(sys.argv[2])
+r = json.load(open(sys.argv[1])); floor = float(sys.argv[2]); corner_floor = float(sys.argv[3])
+min_hidden = int(sys.argv[4])
 m = r["mean_after_warmup"] or r["mean"]
 ok = m["offset_px"] < 1.0 and m["coverage"] > 0.8 and m["psnr_db"] > floor
 print(f"{'PASS' if ok else 'FAIL'}: {r['log_id']}: {m['frames']} frames after warm-up: offset {m['offset_px']:.3f} px, "
       f"coverage {100 * m['coverage']:.1f} % (observed {100 * m['coverage_observed']:.1f} %), PSNR {m['psnr_db']:.2f} dB (floor {floor} dB)")
-sys.exit(0 if ok else 1)
+e = r["egoview"]["mean"]
+corner = r["ego_corner_offset_px"]
+# The real log's first 3 s see no crosswalk corner within 30 m: corners are required on the
+# procedural log (the first) only.
+corner_ok = corner < corner_floor if corner is not None else not sys.argv[5] == "first"
+ego_ok = (r["ego_marking_on_paint"] > 0.9 and corner_ok
+          and e["occluded_marking_drawn"] < 0.02 and e["occluded_hidden_px"] >= min_hidden)
+print(f"{'PASS' if ego_ok else 'FAIL'}: {r['log_id']}: ego view, {e['frames']} frames: markings on paint "
+      f"{100 * r['ego_marking_on_paint']:.1f} % of {e['marking_px']} px (as painted {100 * e['marking_on_paint_as_painted']:.1f} %, "
+      f"footprint {100 * e['marking_on_paint_footprint']:.1f} %), crosswalk corners {e['corners_measured']}: median offset "
+      f"{corner if corner is None else f'{corner:.2f}'} px (floor {corner_floor}), occluded markings drawn "
+      f"{100 * e['occluded_marking_drawn']:.2f} % ({e['occluded_hidden_px']} px hidden, {e['occluded_marking_drawn_px']} drawn)")
+sys.exit(0 if ok and ego_ok else 1)
 PY
 done
 exit $status
