@@ -155,7 +155,11 @@ shard:
   # Samples per shard and bytes per shard; a new shard starts when either would be exceeded.
   max_samples_per_shard: 1000
   max_bytes_per_shard: 1000000000
-  prefix: tbv
+  prefix: tbv                     # shards are OUT/shards/<prefix>-000000.tar, ...
+  # A log's split is its parent folder's name when that is train, val or test, else this.
+  default_split: train
+  # Real val/test logs keep only no_change samples (the reference's evaluation protocol).
+  eval_splits_only_no_change: true
 
 egoview:
   # The map in the front-centre camera with LiDAR-depth occlusion (tbv-method.md §6,

@@ -74,8 +74,9 @@ json labels_entry(const AnnotatedLog* log, const IngestShard& shard, const Shard
           {"class_name", std::string(map_change_class_name(verdict.map_class))}};
 }
 
-/// preview/<ts>.png at half size: camera image | map | blend. The blend keeps the image where
-/// the map draws nothing, so unmapped road stays readable.
+/// preview/<ts>.jpg at half size: camera image | map | blend. The blend keeps the image where
+/// the map draws nothing, so unmapped road stays readable. JPEG, because a preview is for eyes
+/// (a third of the PNG's size).
 void write_preview(const fs::path& staging_dir, std::int64_t ts, const std::string& jpeg, const cv::Mat& map,
                    const std::string& where) {
   const cv::Mat image = image::decode_jpeg(jpeg, where, 2);
@@ -88,7 +89,7 @@ void write_preview(const fs::path& staging_dir, std::int64_t ts, const std::stri
   image.copyTo(blend, drawn == 0);
   cv::Mat strip;
   cv::hconcat(std::vector<cv::Mat>{image, small_map, blend}, strip);
-  image::write_png(staging_dir / "preview" / fmt::format("{}.png", ts), strip, 6);
+  image::write_jpeg(staging_dir / "preview" / fmt::format("{}.jpg", ts), strip, 90);
 }
 
 }  // namespace
@@ -132,7 +133,7 @@ std::string EgoViewStage::description() const {
 
 void EgoViewStage::add_options(CLI::App& app) {
   app.add_flag("--preview", preview_,
-               "Also write preview/<ts>.png per frame: camera image | ego map | blend, at half size");
+               "Also write preview/<ts>.jpg per frame: camera image | ego map | blend, at half size");
 }
 
 StageOutcome EgoViewStage::run(const StageContext& context) {
