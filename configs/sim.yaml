@@ -34,6 +34,9 @@ sim:
   town:
     # Parked cars (4.5 x 1.8 x 1.5 m boxes) beside the roads, seen by cameras and LiDAR.
     parked_cars: 6
+    # Cars parked in the north/south road's bike lanes, 0.6 m over the bike-lane line, 6.5-16.5 m
+    # past the intersection: they stand on markings (the ego-view occlusion test hides them).
+    kerb_cars: 2
     # Lane segments are split every this many metres along each arm.
     segment_length_m: 36.0
   lidar:

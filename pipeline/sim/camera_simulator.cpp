@@ -6,6 +6,9 @@
 
 #include <algorithm>
 #include <cmath>
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
 
 #include "core/hash.h"
 
@@ -22,17 +25,7 @@ std::uint64_t mix(std::uint64_t x) {
   return x ^ (x >> 31);
 }
 
-/// Approximately standard-normal value from the low 21 bits of a hash (sum of three 7-bit
-/// uniforms at their bin centres, rescaled to unit variance).
-float hashed_gaussian21(std::uint64_t h) {
-  const auto sum = static_cast<float>((h & 127) + ((h >> 7) & 127) + ((h >> 14) & 127));
-  return ((sum + 1.5f) / 128.0f - 1.5f) * 2.0f;
-}
 
-Rgb sky_color(const Eigen::Vector3d& dir_city, const CameraRenderOptions& o) {
-  const double t = std::clamp(dir_city.z() / 0.45, 0.0, 1.0);
-  return o.sky_horizon + (o.sky_zenith - o.sky_horizon) * static_cast<float>(std::sqrt(t));
-}
 
 }  // namespace
 
@@ -60,103 +53,265 @@ std::vector<cv::Point> ego_body_polygon(const SimCamera& cam) {
 
 namespace {
 
+constexpr int kLanes = 16;  // one Embree packet: 4x4 pixels, lane i = pixel (i % 4, i / 4)
+
+/// Square roots of 16 non-negative floats. std::sqrt keeps errno semantics, which stops the
+/// compiler from vectorising it; the SSE instruction is the same correctly rounded operation.
+void sqrt16(float* x) {
+#if defined(__SSE2__)
+  for (int i = 0; i < kLanes; i += 4) _mm_store_ps(x + i, _mm_sqrt_ps(_mm_load_ps(x + i)));
+#else
+  for (int i = 0; i < kLanes; ++i) x[i] = std::sqrt(x[i]);
+#endif
+}
+
+/// exp(-x) for x >= 0 without libm, 4 lanes at a time: a degree-7 Taylor polynomial at
+/// x / 32, then squared five times. Relative error < 1e-4 over [0, 20]; beyond, ~0. The scalar
+/// fallback performs the same operations in the same order, so both give the same bits.
+void exp_neg16(const float* x, float* out) {
+#if defined(__SSE2__)
+  const __m128 cap = _mm_set1_ps(20.0f), scale = _mm_set1_ps(-1.0f / 32.0f);
+  static const float kCoef[7] = {1.0f / 5040, 1.0f / 720, 1.0f / 120, 1.0f / 24, 1.0f / 6, 1.0f / 2, 1.0f};
+  for (int i = 0; i < kLanes; i += 4) {
+    const __m128 y = _mm_mul_ps(_mm_min_ps(_mm_load_ps(x + i), cap), scale);
+    __m128 p = _mm_set1_ps(kCoef[0]);
+    for (int k = 1; k < 7; ++k) p = _mm_add_ps(_mm_set1_ps(kCoef[k]), _mm_mul_ps(y, p));
+    p = _mm_add_ps(_mm_set1_ps(1.0f), _mm_mul_ps(y, p));
+    for (int k = 0; k < 5; ++k) p = _mm_mul_ps(p, p);
+    _mm_store_ps(out + i, p);
+  }
+#else
+  static const float kCoef[7] = {1.0f / 5040, 1.0f / 720, 1.0f / 120, 1.0f / 24, 1.0f / 6, 1.0f / 2, 1.0f};
+  for (int i = 0; i < kLanes; ++i) {
+    const float y = std::min(x[i], 20.0f) * (-1.0f / 32.0f);
+    float p = kCoef[0];
+    for (int k = 1; k < 7; ++k) p = kCoef[k] + y * p;
+    p = 1.0f + y * p;
+    for (int k = 0; k < 5; ++k) p *= p;
+    out[i] = p;
+  }
+#endif
+}
+
+/// round(clamp(rgb * gain + sigma * noise, 0, 255)) of 16 lanes (half up), as integers.
+void quantise16(const float* rgb, float gain, float sigma, const float* noise, std::int32_t* out) {
+#if defined(__SSE2__)
+  const __m128 g = _mm_set1_ps(gain), s = _mm_set1_ps(sigma), lo = _mm_setzero_ps(), hi = _mm_set1_ps(255.0f);
+  const __m128 half = _mm_set1_ps(0.5f);
+  for (int i = 0; i < kLanes; i += 4) {
+    const __m128 noisy = _mm_add_ps(_mm_mul_ps(_mm_load_ps(rgb + i), g), _mm_mul_ps(s, _mm_load_ps(noise + i)));
+    const __m128 clamped = _mm_min_ps(_mm_max_ps(noisy, lo), hi);
+    _mm_store_si128(reinterpret_cast<__m128i*>(out + i), _mm_cvttps_epi32(_mm_add_ps(clamped, half)));
+  }
+#else
+  for (int i = 0; i < kLanes; ++i) {
+    const float noisy = rgb[i] * gain + sigma * noise[i];
+    out[i] = static_cast<std::int32_t>(std::clamp(noisy, 0.0f, 255.0f) + 0.5f);
+  }
+#endif
+}
+
+/// What every packet of one image shares.
+struct Frame {
+  int width = 0, height = 0;
+  Eigen::Vector3d origin;             // camera centre, city frame
+  float r0[3], r1[3], r2[3];          // camera x, y, z axes in the city frame
+  std::vector<float> a_col, b_row;    // camera-frame ray (a_u, b_v, 1) per column / row
+  cv::Mat body;                       // 255 on the ego body; empty when the camera sees none
+  const std::uint8_t* body_px = nullptr;  // body.data (nullptr: no body), read per ray
+  float sun[3];
+  float gain[3];
+  float noise_sigma = 0, inv_fx = 0, inv_haze = 0, max_range = 0;
+  std::uint64_t noise_seed = 0;
+};
+
+/// One 4x4 packet in structure-of-arrays form.
+struct Packet {
+  alignas(64) float dx[kLanes], dy[kLanes], dz[kLanes];  // unit ray directions, city frame
+  alignas(64) float lit[kLanes];                         // sun lighting of the hit surface
+  alignas(64) float rgb[3][kLanes];                      // colour before gain and noise
+  bool valid[kLanes];                                    // cast: inside the image, off the body
+  SimScene::Hits16 hits;
+};
+
+Frame make_frame(const SimCamera& cam, const SE3& city_SE3_ego, const CameraRenderOptions& o, std::uint64_t seed) {
+  Frame f;
+  f.width = cam.width;
+  f.height = cam.height;
+  const auto polygon = ego_body_polygon(cam);
+  if (o.draw_body && !polygon.empty()) {
+    f.body = cv::Mat::zeros(cam.height, cam.width, CV_8U);
+    std::vector<std::vector<cv::Point>> polys{polygon};
+    cv::fillPoly(f.body, polys, cv::Scalar(255), cv::LINE_8);
+    cv::polylines(f.body, polys, true, cv::Scalar(255), 1, cv::LINE_8);  // outline included, like PIL
+    f.body_px = f.body.data;
+  }
+  const SE3 city_SE3_cam = city_SE3_ego * cam.ego_SE3_cam;
+  const Eigen::Matrix3d R = city_SE3_cam.rotation();
+  f.origin = city_SE3_cam.translation();
+  const Eigen::Vector3d sun = o.sun_direction.normalized();
+  for (int k = 0; k < 3; ++k) {
+    f.r0[k] = static_cast<float>(R(k, 0));
+    f.r1[k] = static_cast<float>(R(k, 1));
+    f.r2[k] = static_cast<float>(R(k, 2));
+    f.sun[k] = static_cast<float>(sun[k]);
+    f.gain[k] = static_cast<float>(1.0 + o.gain_jitter * (static_cast<double>(mix(seed + 17 + k) % 20001) / 10000.0 - 1.0));
+  }
+  f.a_col.resize(static_cast<std::size_t>(cam.width));
+  f.b_row.resize(static_cast<std::size_t>(cam.height));
+  for (int u = 0; u < cam.width; ++u) f.a_col[static_cast<std::size_t>(u)] = static_cast<float>((u - cam.cx) / cam.fx);
+  for (int v = 0; v < cam.height; ++v) f.b_row[static_cast<std::size_t>(v)] = static_cast<float>((v - cam.cy) / cam.fy);
+  f.noise_sigma = static_cast<float>(o.noise_sigma);
+  f.inv_fx = static_cast<float>(1.0 / cam.fx);
+  f.inv_haze = static_cast<float>(1.0 / o.haze_distance_m);
+  f.max_range = static_cast<float>(o.max_range_m);
+  f.noise_seed = seed;
+  return f;
+}
+
+/// Unit city-frame directions of the packet's rays and which of them are cast. Pixels past the
+/// image edge reuse the edge pixel's ray and are not cast.
+void aim_rays(const Frame& f, int px, int py, Packet& p) {
+  alignas(64) float a[kLanes], b[kLanes], len[kLanes];
+  for (int i = 0; i < kLanes; ++i) {
+    const int u = std::min(px + i % 4, f.width - 1), v = std::min(py + i / 4, f.height - 1);
+    a[i] = f.a_col[static_cast<std::size_t>(u)];
+    b[i] = f.b_row[static_cast<std::size_t>(v)];
+    const auto body_index = static_cast<std::size_t>(v) * static_cast<std::size_t>(f.width) + static_cast<std::size_t>(u);
+    p.valid[i] = px + i % 4 < f.width && py + i / 4 < f.height && (!f.body_px || f.body_px[body_index] == 0);
+  }
+  // R is a rotation, so |a r0 + b r1 + r2| = sqrt(a^2 + b^2 + 1).
+  for (int i = 0; i < kLanes; ++i) len[i] = a[i] * a[i] + b[i] * b[i] + 1.0f;
+  sqrt16(len);
+  // Local copies: the compiler cannot prove the packet's stores leave the frame alone.
+  const float r0x = f.r0[0], r0y = f.r0[1], r0z = f.r0[2], r1x = f.r1[0], r1y = f.r1[1], r1z = f.r1[2];
+  const float r2x = f.r2[0], r2y = f.r2[1], r2z = f.r2[2];
+  for (int i = 0; i < kLanes; ++i) {
+    const float s = 1.0f / len[i];
+    p.dx[i] = (a[i] * r0x + b[i] * r1x + r2x) * s;
+    p.dy[i] = (a[i] * r0y + b[i] * r1y + r2y) * s;
+    p.dz[i] = (a[i] * r0z + b[i] * r1z + r2z) * s;
+  }
+}
+
+/// Sun lighting of each hit and the sky blend weight of each ray (vectorisable passes).
+void light_and_sky(const Frame& f, Packet& p, float* sky_w) {
+  const SimScene::Hits16& h = p.hits;
+  const float sx = f.sun[0], sy = f.sun[1], sz = f.sun[2];
+  for (int i = 0; i < kLanes; ++i) {
+    const float lit = h.nx[i] * sx + h.ny[i] * sy + h.nz[i] * sz;
+    p.lit[i] = lit > 0.0f ? lit : 0.0f;
+    const float z = p.dz[i] * (1.0f / 0.45f);
+    sky_w[i] = z < 0.0f ? 0.0f : (z > 1.0f ? 1.0f : z);
+  }
+  sqrt16(sky_w);
+}
+
+/// Colour of every lane before haze, gain and noise: body, sky, box or ground.
+template <class Ground>
+void shade(const Frame& f, const SimScene& scene, const CameraRenderOptions& o, int py, const float* sky_w,
+           Ground& ground, Packet& p) {
+  const SimScene::Hits16& h = p.hits;
+  for (int i = 0; i < kLanes; ++i) {
+    Rgb c;
+    if (!p.valid[i]) {
+      const int v = py + i / 4;
+      c = o.body_color * static_cast<float>(1.0 - 0.15 * (v - f.height * 0.8) / (f.height * 0.2));
+    } else if (!h.hit[i]) {
+      c = o.sky_horizon + (o.sky_zenith - o.sky_horizon) * sky_w[i];
+    } else if (h.box[i] >= 0) {
+      c = scene.boxes()[static_cast<std::size_t>(h.box[i])].color * (0.55f + 0.45f * p.lit[i]);
+    } else {
+      const float cos_inc = std::max(std::abs(h.nx[i] * p.dx[i] + h.ny[i] * p.dy[i] + h.nz[i] * p.dz[i]), 0.1f);
+      const double x = f.origin.x() + static_cast<double>(p.dx[i]) * h.t[i];
+      const double y = f.origin.y() + static_cast<double>(p.dy[i]) * h.t[i];
+      c = ground(x, y, h.t[i] * f.inv_fx / cos_inc) * (0.78f + 0.22f * p.lit[i]);
+    }
+    for (int ch = 0; ch < 3; ++ch) p.rgb[ch][i] = c[ch];
+  }
+}
+
+/// Blends hit surfaces towards the horizon colour with distance.
+void apply_haze(const Frame& f, const CameraRenderOptions& o, Packet& p) {
+  alignas(64) float x[kLanes], clear[kLanes];
+  const float inv_haze = f.inv_haze;
+  for (int i = 0; i < kLanes; ++i) x[i] = p.hits.t[i] * inv_haze;
+  exp_neg16(x, clear);
+  for (int i = 0; i < kLanes; ++i) x[i] = p.hits.hit[i] ? 1.0f - clear[i] : 0.0f;  // haze weight
+  for (int ch = 0; ch < 3; ++ch) {
+    const float horizon = o.sky_horizon[ch];
+    for (int i = 0; i < kLanes; ++i) p.rgb[ch][i] += (horizon - p.rgb[ch][i]) * x[i];
+  }
+}
+
+/// Seeded sensor noise of lane i in grey levels per unit sigma, channel by channel: one 64-bit
+/// hash per pixel holds 3 channels x 3 seven-bit uniforms (channel c in bits 21c .. 21c + 20).
+void pixel_noise(const Frame& f, int px, int py, float (&noise)[3][kLanes]) {
+  // The three 7-bit fields of all channels are summed at once: each channel's sum (< 512)
+  // stays inside its own 21-bit slot.
+  constexpr std::uint64_t kFields = 0x7Full | (0x7Full << 21) | (0x7Full << 42);
+  for (int i = 0; i < kLanes; ++i) {
+    const auto u = static_cast<std::uint64_t>(std::min(px + i % 4, f.width - 1));
+    const auto v = static_cast<std::uint64_t>(std::min(py + i / 4, f.height - 1));
+    const std::uint64_t h = mix(f.noise_seed ^ (v * static_cast<std::uint64_t>(f.width) + u));
+    const std::uint64_t sums = (h & kFields) + ((h >> 7) & kFields) + ((h >> 14) & kFields);
+    for (int ch = 0; ch < 3; ++ch)
+      noise[ch][i] = static_cast<float>(static_cast<int>((sums >> (21 * ch)) & 511));
+  }
+  // Approximately standard normal: the sum of three uniforms at their bin centres, rescaled
+  // to unit variance.
+  for (int ch = 0; ch < 3; ++ch)
+    for (int i = 0; i < kLanes; ++i) noise[ch][i] = ((noise[ch][i] + 1.5f) / 128.0f - 1.5f) * 2.0f;
+}
+
+/// Gain, seeded sensor noise and quantisation; writes the packet's pixels inside the image.
+void write_pixels(const Frame& f, int px, int py, const Packet& p, cv::Mat& image) {
+  alignas(64) float value[3][kLanes];
+  pixel_noise(f, px, py, value);
+  alignas(64) std::int32_t level[3][kLanes];
+  for (int ch = 0; ch < 3; ++ch) quantise16(p.rgb[ch], f.gain[ch], f.noise_sigma, value[ch], level[ch]);
+  for (int i = 0; i < kLanes; ++i) {
+    const int u = px + i % 4, v = py + i / 4;
+    if (u >= f.width || v >= f.height) continue;
+    auto* out = image.ptr<std::uint8_t>(v) + 3 * u;
+    for (int ch = 0; ch < 3; ++ch) out[ch] = static_cast<std::uint8_t>(level[ch][i]);
+  }
+}
+
 /// The renderer proper. `make_ground()` is called once per TBB task and returns a callable
 /// (x, y, footprint) -> ground colour, so a task can keep private lookup state (a cache cursor).
 template <class MakeGround>
 cv::Mat render_with(const SimScene& scene, const SimCamera& cam, const SE3& city_SE3_ego, const CameraRenderOptions& o,
                     std::uint64_t noise_seed, const MakeGround& make_ground) {
-  const int W = cam.width, H = cam.height;
-  cv::Mat image(H, W, CV_8UC3);
-  cv::Mat body = cv::Mat::zeros(H, W, CV_8U);
-  const auto polygon = ego_body_polygon(cam);
-  if (o.draw_body && !polygon.empty()) {
-    std::vector<std::vector<cv::Point>> polys{polygon};
-    cv::fillPoly(body, polys, cv::Scalar(255), cv::LINE_8);
-    cv::polylines(body, polys, true, cv::Scalar(255), 1, cv::LINE_8);  // outline included, like PIL
-  }
-  const SE3 city_SE3_cam = city_SE3_ego * cam.ego_SE3_cam;
-  const Eigen::Matrix3d R = city_SE3_cam.rotation();
-  const Eigen::Vector3d origin = city_SE3_cam.translation();
-  const Eigen::Vector3f sun = o.sun_direction.normalized().cast<float>();
-  Rgb gain;
-  for (int c = 0; c < 3; ++c)
-    gain[c] = static_cast<float>(1.0 + o.gain_jitter * (static_cast<double>(mix(noise_seed + 17 + c) % 20001) / 10000.0 - 1.0));
-
-  // Camera-frame ray direction (a_u, b_v, 1) per column and row; the city direction is
-  // a_u R.col(0) + b_v R.col(1) + R.col(2), of length sqrt(a_u^2 + b_v^2 + 1) (R is a rotation).
-  std::vector<double> a_col(static_cast<std::size_t>(W)), b_row(static_cast<std::size_t>(H));
-  for (int u = 0; u < W; ++u) a_col[static_cast<std::size_t>(u)] = (u + 0.5 - cam.cx) / cam.fx;
-  for (int v = 0; v < H; ++v) b_row[static_cast<std::size_t>(v)] = (v + 0.5 - cam.cy) / cam.fy;
-  const Eigen::Vector3d r0 = R.col(0), r1 = R.col(1), r2 = R.col(2);
-  const auto noise_sigma = static_cast<float>(o.noise_sigma);
-  const double inv_fx = 1.0 / cam.fx;
-  const float inv_haze = static_cast<float>(1.0 / o.haze_distance_m);
-
-  const int tiles_x = (W + kTile - 1) / kTile, tiles_y = (H + kTile - 1) / kTile;
+  const Frame f = make_frame(cam, city_SE3_ego, o, noise_seed);
+  cv::Mat image(f.height, f.width, CV_8UC3);
+  const int tiles_x = (f.width + kTile - 1) / kTile, tiles_y = (f.height + kTile - 1) / kTile;
   tbb::parallel_for(tbb::blocked_range<int>(0, tiles_x * tiles_y), [&](const tbb::blocked_range<int>& range) {
     auto ground = make_ground();
+    Packet p;
+    alignas(64) float sky_w[kLanes];
     for (int tile = range.begin(); tile != range.end(); ++tile) {
       const int tx = (tile % tiles_x) * kTile, ty = (tile / tiles_x) * kTile;
       for (int py = ty; py < ty + kTile; py += 4)
         for (int px = tx; px < tx + kTile; px += 4) {
-          alignas(64) float dx[16], dy[16], dz[16];
-          bool valid[16];
-          SimScene::Hits16 hits;
-          for (int i = 0; i < 16; ++i) {
-            const int u = std::min(px + i % 4, W - 1), v = std::min(py + i / 4, H - 1);
-            valid[i] = px + i % 4 < W && py + i / 4 < H && body.at<std::uint8_t>(v, u) == 0;
-            const double a = a_col[static_cast<std::size_t>(u)], b = b_row[static_cast<std::size_t>(v)];
-            const Eigen::Vector3d d = (a * r0 + b * r1 + r2) * (1.0 / std::sqrt(a * a + b * b + 1.0));
-            dx[i] = static_cast<float>(d.x());
-            dy[i] = static_cast<float>(d.y());
-            dz[i] = static_cast<float>(d.z());
-          }
-          scene.cast16(origin, dx, dy, dz, valid, static_cast<float>(o.max_range_m), hits);
-          for (int i = 0; i < 16; ++i) {
-            const int u = px + i % 4, v = py + i / 4;
-            if (u >= W || v >= H) continue;
-            Rgb c;
-            if (!valid[i]) {
-              c = o.body_color * static_cast<float>(1.0 - 0.15 * (v - H * 0.8) / (H * 0.2));
-            } else if (!hits.hit[i]) {
-              c = sky_color(Eigen::Vector3d(dx[i], dy[i], dz[i]), o);
-            } else {
-              const float lit = std::max(0.0f, hits.nx[i] * sun.x() + hits.ny[i] * sun.y() + hits.nz[i] * sun.z());
-              const float t = hits.t[i];
-              if (hits.box[i] >= 0) {
-                c = scene.boxes()[static_cast<std::size_t>(hits.box[i])].color * (0.55f + 0.45f * lit);
-              } else {
-                const float cos_inc =
-                    std::max(std::abs(hits.nx[i] * dx[i] + hits.ny[i] * dy[i] + hits.nz[i] * dz[i]), 0.1f);
-                const double x = origin.x() + static_cast<double>(dx[i]) * t;
-                const double y = origin.y() + static_cast<double>(dy[i]) * t;
-                c = ground(x, y, t * inv_fx / cos_inc) * (0.78f + 0.22f * lit);
-              }
-              const float haze = 1.0f - std::exp(-t * inv_haze);
-              c = c + (o.sky_horizon - c) * haze;
-            }
-            // One 64-bit hash per pixel: 3 channels x 3 seven-bit uniforms.
-            const std::uint64_t ph = mix(noise_seed ^ (static_cast<std::uint64_t>(v) * static_cast<std::uint64_t>(W) + static_cast<std::uint64_t>(u)));
-            auto* out = image.ptr<std::uint8_t>(v) + 3 * u;
-            for (int ch = 0; ch < 3; ++ch) {
-              const float noisy = c[ch] * gain[ch] + noise_sigma * hashed_gaussian21(ph >> (21 * ch));
-              // Round half up after clamping (non-negative, so no libm call is needed).
-              out[ch] = static_cast<std::uint8_t>(std::clamp(noisy, 0.0f, 255.0f) + 0.5f);
-            }
-          }
+          aim_rays(f, px, py, p);
+          scene.cast16(f.origin, p.dx, p.dy, p.dz, p.valid, f.max_range, p.hits);
+          light_and_sky(f, p, sky_w);
+          shade(f, scene, o, py, sky_w, ground, p);
+          apply_haze(f, o, p);
+          write_pixels(f, px, py, p, image);
         }
     }
   });
   return image;
 }
 
-
 /// Ground colours from the cache; owns the task's cursor.
 struct CachedGround {
   explicit CachedGround(const TextureCache& c) : cache(c) {}
   const TextureCache& cache;
   TextureCache::Cursor cursor;
-  Rgb operator()(double x, double y, double footprint) { return cache.sample(x, y, footprint, cursor); }
+  Rgb operator()(double x, double y, double footprint) { return cache.sample_nearest_level(x, y, footprint, cursor); }
 };
 
 }  // namespace

@@ -1,12 +1,14 @@
 #pragma once
-// Renders one camera image by ray casting the true world: a ray through every pixel centre
-// (u + 0.5, v + 0.5) with the calibrated principal point, nearest hit in the Embree scene,
+// Renders one camera image by ray casting the true world: a ray through every pixel centre,
+// K coordinates (u, v) with the calibrated principal point (the project's convention,
+// geometry/pinhole_camera.h: pixel (u, v) is centred at K coordinate (u, v)), nearest hit in the Embree scene,
 // colour from the world texture (ground) or the box colour, a sky gradient where nothing is hit,
 // then the ego-vehicle body polygon (TbV mask polygons) painted over, per-camera gain / white
 // balance and seeded sensor noise. The ground colour comes either from the analytic texture or
 // from a TextureCache (pre-filtered, mip-mapped; see texture_cache.h). 4x4 pixel packets
-// (rtcIntersect16, coherent) in 16x16 tiles, TBB over tiles; the result does not depend on the
-// thread count.
+// (rtcIntersect16, coherent) in 16x16 tiles, TBB over tiles; each packet is aimed, lit, hazed,
+// noised and quantised in structure-of-arrays passes over its 16 lanes (SSE2 where libm would
+// block vectorisation). The result does not depend on the thread count.
 #include <opencv2/core.hpp>
 
 #include <cstdint>
@@ -41,8 +43,8 @@ std::vector<cv::Point> ego_body_polygon(const SimCamera& camera);
 /// `noise_seed` drives gain and noise (derive it from the log id, camera and timestamp).
 cv::Mat render_camera(const SimScene& scene, const WorldTexture& texture, const SimCamera& camera,
                       const SE3& city_SE3_ego, const CameraRenderOptions& options, std::uint64_t noise_seed);
-/// Same image with the ground colour sampled trilinearly from the pre-filtered texture cache
-/// (what tbv-simulate uses; share one cache across all images of a log).
+/// Same image with the ground colour sampled bilinearly from the nearest level of the
+/// pre-filtered texture cache (what tbv-simulate uses; share one cache across all images of a log).
 cv::Mat render_camera(const SimScene& scene, const TextureCache& cache, const SimCamera& camera,
                       const SE3& city_SE3_ego, const CameraRenderOptions& options, std::uint64_t noise_seed);
 

@@ -266,10 +266,14 @@ class TruthCamera {
 
   /// Unit city direction of the ray through pixel-index coordinates (i, j).
   Eigen::Vector3d direction(double i, double j) const {
-    const Eigen::Vector3d d((i + 0.5 - cam_.cx) / cam_.fx, (j + 0.5 - cam_.cy) / cam_.fy, 1.0);
+    const Eigen::Vector3d d((i - cam_.cx) / cam_.fx, (j - cam_.cy) / cam_.fy, 1.0);
     return city_SE3_cam_.rotation() * d.normalized();
   }
   const Eigen::Vector3d& origin() const { return city_SE3_cam_.translation(); }
+  /// Cosine between the ray of pixel (i, j) and the optical axis.
+  double axis_cosine(double i, double j) const {
+    return 1.0 / Eigen::Vector3d((i - cam_.cx) / cam_.fx, (j - cam_.cy) / cam_.fy, 1.0).norm();
+  }
 
   TruthHit cast(double i, double j, double t_far) const {
     const Eigen::Vector3d d = direction(i, j);
@@ -295,7 +299,7 @@ class TruthCamera {
   bool project(const Eigen::Vector3d& city, Eigen::Vector2d& ij, double& range) const {
     const Eigen::Vector3d p = city_SE3_cam_.inverse() * city;
     if (p.z() <= 0.1) return false;
-    ij = {cam_.fx * p.x() / p.z() + cam_.cx - 0.5, cam_.fy * p.y() / p.z() + cam_.cy - 0.5};
+    ij = {cam_.fx * p.x() / p.z() + cam_.cx, cam_.fy * p.y() / p.z() + cam_.cy};
     range = p.norm();
     return true;
   }
@@ -384,7 +388,7 @@ cv::Rect box_rect(const sim::SimBox& b, const TruthCamera& cam) {
 /// `unoccluded`: the same frame rendered with egoview.occlusion=false (empty: the truth decides
 /// what would be drawn, see the header).
 OcclusionCounts measure_occlusion(const cv::Mat& ego, const cv::Mat& unoccluded, const TruthCamera& cam,
-                                  const TruthWorld& w, double range) {
+                                  const TruthWorld& w, double range, const EgoAccuracyOptions& o) {
   cv::Mat todo = cv::Mat::zeros(ego.size(), CV_8U);
   for (const sim::SimBox& b : w.scene->boxes()) {
     const cv::Rect r = box_rect(b, cam);
@@ -404,6 +408,10 @@ OcclusionCounts measure_occlusion(const cv::Mat& ego, const cv::Mat& unoccluded,
       } else if (hit.box_t > range) {
         continue;  // the car itself within range (what it hides may be farther)
       }
+      // Depth along the optical axis scales with the ray length, so compare ray lengths scaled
+      // by the ray's cosine to the axis.
+      const double cos_axis = cam.axis_cosine(i, j);
+      if ((hit.t - hit.box_t) * cos_axis <= o.slack_m * hit.t / o.slack_min_range_m) continue;
       ++c.occluded;
       c.drawn += rendered_kind(ego.at<cv::Vec3b>(j, i)) != MarkKind::None;
     }
@@ -517,6 +525,8 @@ json measure_ego_accuracy(const fs::path& out_root, const fs::path& truth_dir, c
   EgoAccuracyOptions options;
   options.unoccluded_out_root = unoccluded_out_root;
   options.camera = config.get_or<std::string>("egoview.camera", options.camera);
+  options.slack_m = config.get_or<double>("egoview.slack_m", options.slack_m);
+  options.slack_min_range_m = config.get_or<double>("egoview.slack_min_range_m", options.slack_min_range_m);
   return measure_ego_accuracy(out_root, truth_dir, log_dir, options);
 }
 
@@ -547,7 +557,7 @@ json measure_ego_accuracy(const fs::path& out_root, const fs::path& truth_dir, c
     cv::Mat unoccluded;
     if (!o.unoccluded_out_root.empty())
       unoccluded = image::read_image(o.unoccluded_out_root / log_id / "egoview" / fmt::format("{}.ego_map.png", ts));
-    const OcclusionCounts occ = measure_occlusion(ego, unoccluded, cam, w, o.max_range_m);
+    const OcclusionCounts occ = measure_occlusion(ego, unoccluded, cam, w, o.max_range_m, o);
     json corners = json::array();
     for (const Quad& q : w.paint->quads())
       for (int k = 0; k < 4; ++k) {

@@ -6,9 +6,9 @@
 // The truth ray of pixel (i, j) is the ray the simulated camera cast for that pixel: the truth
 // camera (truth.json "cameras") at the true pose at the camera timestamp (the log's
 // city_SE3_egovehicle.feather, which the simulator writes exactly from its trajectory), through
-// K coordinates (i + 0.5, j + 0.5) (camera_simulator.h), onto the true scene (the 0.3 m true
-// ground grid rebuilt from truth.json + the parked-car boxes, sim_scene.h). "Pixel coordinates"
-// below are pixel-index coordinates: pixel (i, j) is centred at (i, j) (K coordinate - 0.5).
+// K coordinates (i, j) (camera_simulator.h, geometry/pinhole_camera.h), onto the true scene
+// (the 0.3 m true ground grid rebuilt from truth.json + the parked-car boxes, sim_scene.h).
+// Pixel (i, j) is centred at K coordinate (i, j), as everywhere in the project.
 //
 //   marking_on_paint   among rendered marking pixels of <ts>.ego_map.png (painted-line colours
 //       white / yellow / blue and crosswalk gray / white of the ego palette; red = NONE/UNKNOWN
@@ -25,7 +25,9 @@
 //       whose pixel footprint (3 x 3 sub-pixel rays) touches same-kind paint.
 //   over_obstacle_px   rendered marking pixels whose truth ray hits a box (within 30 m).
 //   occluded_marking_drawn   among the pixels whose truth ray hits a parked car within 30 m
-//       and where the map has a marking that a rendering without occlusion would draw, the share
+//       and where the map has a marking that a rendering without occlusion would draw, hidden
+//       behind the car by more than the largest slack of the test (slack_m * range /
+//       slack_min_range_m: nearer, §6.3 draws it on purpose), the share
 //       where the rendering still draws a marking colour; occluded_hidden_px counts the correctly
 //       hidden ones (the figure is vacuous when it is 0). "Would be drawn": with
 //       unoccluded_out_root, the same frame rendered by tbv-egoview with egoview.occlusion=false
@@ -67,6 +69,12 @@ struct EgoAccuracyOptions {
   // "would be drawn without occlusion" when that rendering draws a marking there (empty: the
   // truth decides, see occluded_marking_drawn above).
   std::filesystem::path unoccluded_out_root;
+  // egoview.slack_m / egoview.slack_min_range_m of the run: an occluded pixel counts only when the
+  // ground behind the car is farther than the car by more than the largest slack the occlusion
+  // test can grant there (slack_m * range / slack_min_range_m) — nearer than that, drawing it is
+  // the method (tbv-method.md §6.3), not an error.
+  double slack_m = 3.0;
+  double slack_min_range_m = 30.0;
 };
 
 /// The shift s that best aligns a rendered mask with a truth mask: rendered(p + s) ~ truth(p),

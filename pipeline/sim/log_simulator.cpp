@@ -465,6 +465,7 @@ void apply_config(const Config& c, SimOptions& o) {
   get("sim.scene.radius_m", o.scene_radius_m);
   get("sim.scene.raster_margin_m", o.raster_margin_m);
   get("sim.town.parked_cars", o.town.parked_cars);
+  get("sim.town.kerb_cars", o.town.kerb_cars);
   get("sim.town.segment_length_m", o.town.segment_length_m);
   get("sim.lidar.azimuth_step_deg", o.lidar.azimuth_step_deg);
   get("sim.lidar.max_range_m", o.lidar.max_range_m);

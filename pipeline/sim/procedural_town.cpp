@@ -56,6 +56,7 @@ class TownBuilder {
     add_crosswalks_and_stop_lines();
     add_drivable_areas();
     add_parked_cars();
+    add_kerb_cars();
     finish_map();
     return std::move(town_);
   }
@@ -317,18 +318,45 @@ class TownBuilder {
       const double s = 12.0 + static_cast<double>(h % 1000) / 1000.0 * (s_max - 12.0);
       const double side = ((h >> 20) & 1) ? 1.0 : -1.0;
       const Eigen::Vector2d c = arm.point(s, side * (arm.half_width_m + 1.4));
-      const Eigen::Vector2d along = arm.tangent(s).cwiseAbs();
-      const double hl = 2.25, hwid = 0.9;
-      const Eigen::Vector2d half = along.x() > along.y() ? Eigen::Vector2d(hl, hwid) : Eigen::Vector2d(hwid, hl);
-      double zmin = 1e9;
-      for (int cx = -1; cx <= 1; cx += 2)
-        for (int cy = -1; cy <= 1; cy += 2)
-          zmin = std::min(zmin, ground_.height(c.x() + cx * half.x(), c.y() + cy * half.y()));
-      SimBox box;
-      box.min_corner = Eigen::Vector3d(c.x() - half.x(), c.y() - half.y(), zmin - 0.05);
-      box.max_corner = Eigen::Vector3d(c.x() + half.x(), c.y() + half.y(), ground_.height(c.x(), c.y()) + 1.5);
-      box.color = colours[(h >> 8) % 6];
-      town_.boxes.push_back(box);
+      town_.boxes.push_back(car_box(c, car_half_extent(arm, s), colours[(h >> 8) % 6]));
+    }
+  }
+
+  /// Half extents (x, y) of an axis-aligned 4.5 x 1.8 m car along the arm at s.
+  static Eigen::Vector2d car_half_extent(const TownArm& arm, double s) {
+    const Eigen::Vector2d along = arm.tangent(s).cwiseAbs();
+    const double hl = 2.25, hwid = 0.9;
+    return along.x() > along.y() ? Eigen::Vector2d(hl, hwid) : Eigen::Vector2d(hwid, hl);
+  }
+
+  /// A 1.5 m tall car box over the footprint centre c +- half, standing on the ground.
+  SimBox car_box(const Eigen::Vector2d& c, const Eigen::Vector2d& half, const Rgb& colour) const {
+    double zmin = 1e9;
+    for (int cx = -1; cx <= 1; cx += 2)
+      for (int cy = -1; cy <= 1; cy += 2)
+        zmin = std::min(zmin, ground_.height(c.x() + cx * half.x(), c.y() + cy * half.y()));
+    SimBox box;
+    box.min_corner = Eigen::Vector3d(c.x() - half.x(), c.y() - half.y(), zmin - 0.05);
+    box.max_corner = Eigen::Vector3d(c.x() + half.x(), c.y() + half.y(), ground_.height(c.x(), c.y()) + 1.5);
+    box.color = colour;
+    return box;
+  }
+
+  void add_kerb_cars() {
+    static const Rgb colours[] = {{90, 92, 98}, {20, 22, 26}, {110, 30, 28}};
+    const int arms[] = {1, 3};  // the north/south road has the bike lanes
+    const ArmLayout& layout = layouts_[1];
+    for (int i = 0; i < p_.kerb_cars; ++i) {
+      const std::uint64_t h = stable_hash64(fmt::format("kerb_car/{}/{}", seed_, i));
+      const TownArm& arm = town_.arms[arms[i % 2]];
+      // The car's centre 6.5-16.5 m past the intersection entry (straight on every arm).
+      const double s = arm.entry_s_m + 6.5 + static_cast<double>(h % 1000) / 1000.0 * 10.0;
+      const double side = ((h >> 20) & 1) ? 1.0 : -1.0;
+      // The car's inner side 0.6 m over the line between the traffic lane and the bike lane (a
+      // passing ego keeps 0.2 m), so the line runs under the car's body, not just its edge.
+      const double inner = layout.lanes * layout.lane_width;
+      const Eigen::Vector2d c = arm.point(s, side * (inner + 0.3));
+      town_.boxes.push_back(car_box(c, car_half_extent(arm, s), colours[(h >> 8) % 3]));
     }
   }
 

@@ -36,6 +36,10 @@ struct TownParams {
   double crosswalk_width_m = 3.0;
   double stop_gap_m = 1.0;        // crosswalk far edge -> stop line / intersection entry
   int parked_cars = 6;
+  // Cars parked in the bike lanes of the north/south road, over the line between the bike lane
+  // and the traffic lane, just past the crosswalk: they stand on markings, so the ego-view's
+  // occlusion test has something to hide.
+  int kerb_cars = 2;
 };
 
 /// One drivable path through the lane graph: approach segments, one intersection lane, exit.

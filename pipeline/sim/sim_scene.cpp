@@ -1,5 +1,6 @@
 #include "sim/sim_scene.h"
 
+#include <algorithm>
 #include <cmath>
 #include <cstring>
 #include <limits>
@@ -22,6 +23,14 @@ Eigen::Vector3d grid_centre(const HeightGrid& g) {
     if (std::isfinite(g.z[i])) { zsum += g.z[i]; ++n; }
   return {std::round(g.x0 + g.cols * g.res / 2), std::round(g.y0 + g.rows * g.res / 2),
           n ? std::round(zsum / static_cast<double>(n)) : 0.0};
+}
+
+/// Lowest and highest z of `n` packed xyz float vertices, folded into [lo, hi].
+void extend_z(const float* xyz, std::size_t n, float& lo, float& hi) {
+  for (std::size_t i = 0; i < n; ++i) {
+    lo = std::min(lo, xyz[3 * i + 2]);
+    hi = std::max(hi, xyz[3 * i + 2]);
+  }
 }
 
 }  // namespace
@@ -47,6 +56,9 @@ SimScene::SimScene(const HeightGrid& ground, std::vector<SimBox> boxes) : boxes_
       p[1] = static_cast<float>(q.y() - origin_.y());
       p[2] = std::isfinite(z) ? static_cast<float>(z - origin_.z()) : 0.0f;
     }
+  z_min_ = std::numeric_limits<float>::max();
+  z_max_ = std::numeric_limits<float>::lowest();
+  extend_z(v, nv, z_min_, z_max_);
   std::vector<unsigned> idx;
   idx.reserve((ground.rows - 1) * (ground.cols - 1) * 6);
   for (std::size_t r = 0; r + 1 < ground.rows; ++r)
@@ -86,6 +98,7 @@ SimScene::SimScene(const HeightGrid& ground, std::vector<SimBox> boxes) : boxes_
       for (int f = 0; f < 12; ++f)
         for (int a = 0; a < 3; ++a) bi[3 * (12 * b + f) + a] = static_cast<unsigned>(8 * b) + faces[f][a];
     }
+    extend_z(bv, 8 * boxes_.size(), z_min_, z_max_);
     rtcCommitGeometry(bg);
     box_geom_ = rtcAttachGeometry(scene_, bg);
     rtcReleaseGeometry(bg);
@@ -170,34 +183,58 @@ void SimScene::cast16(const Eigen::Vector3d& origin, const Eigen::Vector3d* dirs
                        : RayHit{};
 }
 
+namespace {
+
+/// Far limit of a ray from height `oz` along unit `dz` that ends where it leaves the slab
+/// [z_min, z_max] (a little beyond, for float rounding), at most `t_far`; <= 0 when the ray
+/// never enters the slab.
+float slab_exit(float oz, float dz, float z_min, float z_max, float t_far) {
+  const float plane = dz > 0 ? z_max : z_min;
+  const float t = dz != 0 ? (plane - oz) / dz : t_far;
+  return std::min(t_far, t * 1.0001f + 0.01f);
+}
+
+}  // namespace
+
 void SimScene::cast16(const Eigen::Vector3d& origin, const float* dir_x, const float* dir_y, const float* dir_z,
                       const bool* valid, float t_far, Hits16& hits) const {
-  RTCIntersectContext ctx;
-  rtcInitIntersectContext(&ctx);
-  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   alignas(64) RTCRayHit16 rh;
   alignas(64) int mask[16];
   const Eigen::Vector3f o = (origin - origin_).cast<float>();
+  bool any = false;
   for (int i = 0; i < 16; ++i) {
-    mask[i] = valid[i] ? -1 : 0;
+    rh.ray.tfar[i] = slab_exit(o.z(), dir_z[i], z_min_, z_max_, t_far);
+    mask[i] = valid[i] && rh.ray.tfar[i] > 0 ? -1 : 0;
+    any = any || mask[i] != 0;
+    hits.t[i] = t_far;
+    hits.nx[i] = hits.ny[i] = 0;
+    hits.nz[i] = 1;
+    hits.box[i] = -1;
+    hits.hit[i] = false;
+  }
+  if (!any) return;  // the whole packet looks into the sky
+  for (int i = 0; i < 16; ++i) {
     rh.ray.org_x[i] = o.x();
     rh.ray.org_y[i] = o.y();
     rh.ray.org_z[i] = o.z();
-    rh.ray.dir_x[i] = dir_x[i];
-    rh.ray.dir_y[i] = dir_y[i];
-    rh.ray.dir_z[i] = dir_z[i];
     rh.ray.tnear[i] = 0.0f;
-    rh.ray.tfar[i] = t_far;
     rh.ray.time[i] = 0.0f;
     rh.ray.mask[i] = 0xFFFFFFFFu;
     rh.ray.id[i] = static_cast<unsigned>(i);
     rh.ray.flags[i] = 0;
+    rh.ray.dir_x[i] = dir_x[i];
+    rh.ray.dir_y[i] = dir_y[i];
+    rh.ray.dir_z[i] = dir_z[i];
     rh.hit.geomID[i] = RTC_INVALID_GEOMETRY_ID;
     rh.hit.instID[0][i] = RTC_INVALID_GEOMETRY_ID;
   }
+  RTCIntersectContext ctx;
+  rtcInitIntersectContext(&ctx);
+  ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
   rtcIntersect16(mask, scene_, &ctx, &rh);
   for (int i = 0; i < 16; ++i) {
-    hits.hit[i] = valid[i] && rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
+    if (!mask[i] || rh.hit.geomID[i] == RTC_INVALID_GEOMETRY_ID) continue;
+    hits.hit[i] = true;
     hits.t[i] = rh.ray.tfar[i];
     const float gx = rh.hit.Ng_x[i], gy = rh.hit.Ng_y[i], gz = rh.hit.Ng_z[i];
     const float len = std::sqrt(gx * gx + gy * gy + gz * gz);

@@ -47,7 +47,10 @@ class SimScene {
     int box[16];
     bool hit[16];
   };
-  /// Same rays as cast16, unit directions given per component; `valid[i]` false skips ray i.
+  /// Same rays as cast16, unit directions given per component (64-byte aligned arrays);
+  /// `valid[i]` false skips ray i. Each ray is first clipped to the slab between the lowest and
+  /// the highest vertex of the scene (exact: nothing can be hit outside it), so rays into the
+  /// sky cost nothing and grazing rays stop early.
   void cast16(const Eigen::Vector3d& origin, const float* dir_x, const float* dir_y, const float* dir_z,
               const bool* valid, float t_far, Hits16& hits) const;
 
@@ -64,6 +67,7 @@ class SimScene {
   unsigned box_geom_ = RTC_INVALID_GEOMETRY_ID;
   std::vector<SimBox> boxes_;
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
+  float z_min_ = 0, z_max_ = 0;  // vertical extent of all vertices, relative to origin_
   std::size_t ground_triangles_ = 0;
 };
 

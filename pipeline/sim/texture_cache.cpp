@@ -206,6 +206,14 @@ Rgb TextureCache::sample(double x, double y, double footprint_m, Cursor& cursor)
   return fine + (coarse - fine) * w;
 }
 
+Rgb TextureCache::sample_nearest_level(double x, double y, double footprint_m, Cursor& cursor) const {
+  // Level = floor(log2(scaled) + 1/2), read off the binary exponent of scaled * sqrt(2).
+  const double scaled = footprint_m * lod_scale_ * 1.4142135623730951;
+  if (!(scaled >= 2.0)) return sample_level(0, x, y, cursor);
+  const int l = static_cast<int>((std::bit_cast<std::uint64_t>(scaled) >> 52) & 0x7FF) - 1023;
+  return sample_level(std::min(l, o_.levels - 1), x, y, cursor);
+}
+
 std::size_t TextureCache::evict_unused_before(std::uint32_t epoch) {
   std::vector<Tile*> keep;
   std::size_t dropped = 0;

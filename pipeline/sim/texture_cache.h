@@ -68,6 +68,10 @@ class TextureCache {
   /// Pre-filtered colour at city (x, y) for a ground footprint of `footprint_m` metres:
   /// trilinear (bilinear within the two nearest levels).
   Rgb sample(double x, double y, double footprint_m, Cursor& cursor) const;
+  /// Same footprint, bilinear within the single level nearest to it (in log2): half the
+  /// memory traffic of sample(), what the camera renderer uses. Switching levels as the
+  /// footprint crosses 2^(l + 1/2) texels is invisible under sensor noise and JPEG.
+  Rgb sample_nearest_level(double x, double y, double footprint_m, Cursor& cursor) const;
   /// Bilinear colour within one level (tests and the level-blend of sample()).
   Rgb sample_level(int level, double x, double y, Cursor& cursor) const;
   /// The stored value of texel (i, j) of `level` (fixed point, 1/64 grey level).

@@ -3,12 +3,15 @@
 // BM_RingDriveCached: what tbv-simulate does. The ego drives east at 10 m/s; every iteration
 // is one 20 Hz timestamp rendering all 7 ring cameras into one shared texture cache (reset
 // every 120 frames = 60 m, outside the timing). Counters: wall ms per front-centre image
-// (1550x2048) and per side image (1024x775), averaged over iterations.
+// (1550x2048) and per side image (1024x775), averaged over iterations, and the same as process
+// CPU time (*_cpu_ms, all threads): on a shared machine wall time varies with the load, CPU time
+// much less.
 // BM_RenderFrontCenterAnalytic / BM_RenderSideLeftAnalytic: the per-pixel analytic texture
 // (the old path) for comparison.
 #include <benchmark/benchmark.h>
 
 #include <chrono>
+#include <ctime>
 #include <memory>
 
 #include "sim/camera_simulator.h"
@@ -47,10 +50,17 @@ World& world() {
 
 constexpr int kFramesPerDrive = 120;
 
+/// CPU time of the whole process (every thread), ms.
+double process_cpu_ms() {
+  timespec ts{};
+  clock_gettime(CLOCK_PROCESS_CPUTIME_ID, &ts);
+  return static_cast<double>(ts.tv_sec) * 1e3 + static_cast<double>(ts.tv_nsec) * 1e-6;
+}
+
 void BM_RingDriveCached(benchmark::State& state) {
   World& w = world();
   std::unique_ptr<tbv::sim::TextureCache> cache;
-  double front_ms = 0, side_ms = 0;
+  double front_ms = 0, side_ms = 0, front_cpu = 0, side_cpu = 0;
   std::size_t peak = 0;
   int frame = 0;
   for (auto _ : state) {
@@ -61,11 +71,14 @@ void BM_RingDriveCached(benchmark::State& state) {
     }
     const tbv::SE3 pose = w.pose(frame % kFramesPerDrive);
     for (const auto& cam : w.rig.cameras) {
+      const double cpu0 = process_cpu_ms();
       const auto t0 = std::chrono::steady_clock::now();
       auto img = tbv::sim::render_camera(w.scene, *cache, cam, pose, {}, static_cast<std::uint64_t>(frame));
       benchmark::DoNotOptimize(img.data);
       const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
-      (cam.name == "ring_front_center" ? front_ms : side_ms) += ms;
+      const bool front = cam.name == "ring_front_center";
+      (front ? front_ms : side_ms) += ms;
+      (front ? front_cpu : side_cpu) += process_cpu_ms() - cpu0;
     }
     peak = std::max(peak, cache->bytes());
     ++frame;
@@ -74,6 +87,9 @@ void BM_RingDriveCached(benchmark::State& state) {
   state.counters["front_ms"] = front_ms / n;
   state.counters["side_ms"] = side_ms / (6 * n);
   state.counters["avg_ms"] = (front_ms + side_ms) / (7 * n);
+  state.counters["front_cpu_ms"] = front_cpu / n;
+  state.counters["side_cpu_ms"] = side_cpu / (6 * n);
+  state.counters["avg_cpu_ms"] = (front_cpu + side_cpu) / (7 * n);
   state.counters["cache_MB"] = static_cast<double>(peak) / (1 << 20);
 }
 
@@ -81,14 +97,17 @@ void render_analytic(benchmark::State& state, const char* camera) {
   World& w = world();
   const auto* cam = w.rig.find_camera(camera);
   int frame = 0;
-  double total_ms = 0;
+  double total_ms = 0, total_cpu = 0;
   for (auto _ : state) {
+    const double cpu0 = process_cpu_ms();
     const auto t0 = std::chrono::steady_clock::now();
     auto img = tbv::sim::render_camera(w.scene, w.texture, *cam, w.pose(frame++ % kFramesPerDrive), {}, 1);
     benchmark::DoNotOptimize(img.data);
     total_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    total_cpu += process_cpu_ms() - cpu0;
   }
   state.counters["ms_per_image"] = total_ms / static_cast<double>(state.iterations());
+  state.counters["cpu_ms_per_image"] = total_cpu / static_cast<double>(state.iterations());
 }
 
 void BM_RenderFrontCenterAnalytic(benchmark::State& s) { render_analytic(s, "ring_front_center"); }

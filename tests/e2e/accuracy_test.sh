@@ -17,10 +17,10 @@ bin=$build/bin
 work=$build/test-scratch/accuracy_test
 floor=${PSNR_FLOOR_DB:-20}
 corner_floor=${EGO_CORNER_FLOOR_PX:-3}
-# Correctly hidden marking pixels required on the procedural log. 0 by default: the procedural
-# town parks its cars outside the drivable area, and in seed 5's 4 s no car stands between the
-# camera and a marking (docs/stages/egoview.md, "Accuracy on simulated logs").
-min_hidden=${EGO_MIN_HIDDEN_PX:-0}
+# Correctly hidden marking pixels required on the procedural log, so the occlusion figure is
+# not vacuous: the town parks two cars over the bike-lane lines (sim.town.kerb_cars) and seed 5
+# drives past one of them (765 pixels hidden when measured).
+min_hidden=${EGO_MIN_HIDDEN_PX:-100}
 # The simulator paints (configs/sim.yaml texture:) single lines 0.15 m and the lines of a double
 # mark 0.12 m wide at +-0.15 m; the ego view draws every line egoview.line_width_m wide at
 # +-egoview.double_line_offset_m (defaults 0.15 m / 0.19 m, the TbV convention). The world's

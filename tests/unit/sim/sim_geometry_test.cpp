@@ -61,14 +61,15 @@ TEST(SimCamera, PaintedSquareCentroidLandsOnItsPinholeProjection) {
     SCOPED_TRACE(cached ? "texture cache" : "analytic");
     const cv::Mat img = cached ? render_camera(scene, cache, cam, pose, clean_render(), 0)
                                : render_camera(scene, tex, cam, pose, clean_render(), 0);
-    // Intensity-weighted centroid of the bright pixels (pixel centres at u + 0.5).
+    // Intensity-weighted centroid of the bright pixels; pixel (u, v) is centred at K coordinate
+    // (u, v) (geometry/pinhole_camera.h), so the centroid is directly a K coordinate.
     double su = 0, sv = 0, sw = 0;
     for (int v = 0; v < img.rows; ++v)
       for (int u = 0; u < img.cols; ++u) {
         const double w = img.at<cv::Vec3b>(v, u)[0];
         if (w < 20) continue;
-        su += w * (u + 0.5);
-        sv += w * (v + 0.5);
+        su += w * u;
+        sv += w * v;
         sw += w;
       }
     ASSERT_GT(sw, 255.0 * 20);
@@ -101,6 +102,41 @@ TEST(SimScene, RayHitsLieOnTheAnalyticSurface) {
   }
   EXPECT_GT(hits, 350);
   EXPECT_LT(worst, 1e-3);
+}
+
+TEST(SimScene, ClippedPacketsFindTheSameHitsAsSingleRays) {
+  // cast16 clips every ray to the slab between the scene's lowest and highest vertex; rays
+  // upwards, grazing and down onto the ground and a box must give what cast() gives unclipped.
+  const HeightGrid grid = flat_grid(10.0, 0.0, 0.0, 400);  // 120 m square at z = 10
+  SimBox box;
+  box.min_corner = Eigen::Vector3d(30, 59, 10);
+  box.max_corner = Eigen::Vector3d(34, 61, 11.5);
+  const SimScene scene(grid, {box});
+  const Eigen::Vector3d origin(20, 60, 11.2);  // below the box top: the slab contains the origin
+  alignas(64) float dx[16], dy[16], dz[16];
+  bool valid[16];
+  for (int i = 0; i < 16; ++i) {
+    const double el = 0.3 - 0.05 * i, az = 0.005 * i;  // +0.3 rad (sky), box, -0.45 rad (ground)
+    const Eigen::Vector3d d(std::cos(el) * std::cos(az), std::cos(el) * std::sin(az), std::sin(el));
+    dx[i] = static_cast<float>(d.x());
+    dy[i] = static_cast<float>(d.y());
+    dz[i] = static_cast<float>(d.z());
+    valid[i] = i != 9;
+  }
+  SimScene::Hits16 hits;
+  scene.cast16(origin, dx, dy, dz, valid, 1000.0f, hits);
+  int box_hits = 0, ground_hits = 0;
+  for (int i = 0; i < 16; ++i) {
+    const RayHit single = scene.cast(origin, Eigen::Vector3d(dx[i], dy[i], dz[i]), 1000.0);
+    ASSERT_EQ(hits.hit[i], valid[i] && single.hit) << i;
+    if (!hits.hit[i]) continue;
+    EXPECT_NEAR(hits.t[i], single.t, 1e-4) << i;
+    EXPECT_EQ(hits.box[i], single.box) << i;
+    (single.box >= 0 ? box_hits : ground_hits) += 1;
+  }
+  EXPECT_FALSE(hits.hit[0]);  // upwards, over the box
+  EXPECT_EQ(box_hits, 3);     // elevations 0, -0.05, -0.1 rad meet the box's face at x = 30
+  EXPECT_EQ(ground_hits, 6);  // -0.2 ... -0.45 rad
 }
 
 TEST(SimLidar, FlatGroundRangesMatchTheBeamGeometry) {

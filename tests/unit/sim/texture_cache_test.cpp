@@ -83,6 +83,22 @@ TEST_F(TextureCacheTest, BilinearCrossesTileEdgesThroughTheApron) {
   EXPECT_LT((got - expect).cwiseAbs().maxCoeff(), 1e-3f);
 }
 
+TEST_F(TextureCacheTest, NearestLevelSamplingUsesTheLevelClosestInLog2) {
+  const TextureCache cache(*texture_);
+  TextureCache::Cursor cursor;
+  const double x = 1214.37, y = 2196.52;  // on the dashed lane line
+  // With the -0.5 bias a footprint f maps to f / 1 cm / sqrt(2) level-0 texels, so level L
+  // is used from 2^(L - 1/2) to 2^(L + 1/2) of those: from 2^L cm to 2^(L + 1) cm footprints.
+  for (int level = 0; level < cache.levels(); ++level) {
+    const double lo = 0.01 * std::exp2(level), hi = 2 * lo;
+    for (double f : {lo * 1.001, std::sqrt(lo * hi), hi * 0.999})
+      EXPECT_EQ(cache.sample_nearest_level(x, y, f, cursor), cache.sample_level(level, x, y, cursor))
+          << level << " " << f;
+  }
+  EXPECT_EQ(cache.sample_nearest_level(x, y, 0.002, cursor), cache.sample_level(0, x, y, cursor));
+  EXPECT_EQ(cache.sample_nearest_level(x, y, 50.0, cursor), cache.sample_level(7, x, y, cursor));
+}
+
 TEST_F(TextureCacheTest, ResultsDoNotDependOnEvictionBudgetOrThreads) {
   const auto pts = probes();
   const TextureCache reference(*texture_);
