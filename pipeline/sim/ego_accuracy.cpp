@@ -21,6 +21,7 @@
 #include "map/ground_raster.h"
 #include "map/vector_map.h"
 #include "sim/ground_surface.h"
+#include "sim/sensor_rig.h"
 #include "sim/sim_scene.h"
 #include "sim/world_texture.h"
 
@@ -119,10 +120,6 @@ class PaintKinds {
   std::unordered_map<std::int64_t, std::vector<std::uint32_t>> grid_;
 };
 
-SE3 pose_from_json(const json& j) {
-  return SE3::from_quaternion(j.at("qw"), j.at("qx"), j.at("qy"), j.at("qz"), j.at("tx_m"), j.at("ty_m"), j.at("tz_m"));
-}
-
 sim::HeightGrid true_ground(const json& truth, const fs::path& truth_dir) {
   const json& g = truth.at("ground");
   if (g.contains("type") && g.at("type") == "raster")
@@ -163,19 +160,8 @@ std::vector<sim::SimBox> true_boxes(const json& truth) {
 }
 
 sim::SimCamera true_camera(const json& truth, const std::string& name, const fs::path& where) {
-  for (const json& c : truth.at("cameras")) {
-    if (c.at("name") != name) continue;
-    sim::SimCamera cam;
-    cam.name = name;
-    cam.width = c.at("width_px");
-    cam.height = c.at("height_px");
-    cam.fx = c.at("fx_px");
-    cam.fy = c.at("fy_px");
-    cam.cx = c.at("cx_px");
-    cam.cy = c.at("cy_px");
-    cam.ego_SE3_cam = pose_from_json(c.at("egovehicle_SE3_camera"));
-    return cam;
-  }
+  for (const json& c : truth.at("cameras"))
+    if (c.at("name") == name) return sim::camera_from_json(c);
   fail(where.string(), "no camera '{}' in the truth", name);
 }
 

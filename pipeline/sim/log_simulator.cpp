@@ -36,12 +36,6 @@ std::uint64_t seed_for(std::uint64_t seed, const std::string& purpose) {
 
 double unit_from(std::uint64_t h) { return static_cast<double>(h % 1000003) / 1000003.0; }
 
-json pose_json(const SE3& pose) {
-  const Eigen::Quaterniond q = pose.quaternion().normalized();
-  return {{"qw", q.w()}, {"qx", q.x()}, {"qy", q.y()}, {"qz", q.z()},
-          {"tx_m", pose.translation().x()}, {"ty_m", pose.translation().y()}, {"tz_m", pose.translation().z()}};
-}
-
 json xy_json(const Eigen::Vector2d& p) { return {std::round(p.x() * 100) / 100, std::round(p.y() * 100) / 100}; }
 json tile_json(const Eigen::Vector2d& p) {
   return {static_cast<long long>(std::floor(p.x() / 30.0)), static_cast<long long>(std::floor(p.y() / 30.0))};
@@ -328,12 +322,6 @@ feather::Table sweep_table(const std::vector<LidarPoint>& pts) {
   return t;
 }
 
-json camera_json(const SimCamera& c) {
-  return {{"name", c.name}, {"width_px", c.width}, {"height_px", c.height}, {"fx_px", c.fx}, {"fy_px", c.fy},
-          {"cx_px", c.cx}, {"cy_px", c.cy}, {"egovehicle_SE3_camera", pose_json(c.ego_SE3_cam)},
-          {"phase_offset_ns", c.phase_offset_ns}};
-}
-
 void write_orthophoto(const SimOptions& o, const World& w, const SensorSchedule& s, const WorldTexture& tex,
                       const fs::path& truth_dir, json& truth) {
   if (o.orthophoto_m_per_px <= 0 || s.all.empty()) return;
@@ -601,11 +589,11 @@ SimResult simulate_log(const SimOptions& o) {
                               {"color", {b.color.x(), b.color.y(), b.color.z()}}});
   truth["changes"] = applied.events;
   truth["cameras"] = json::array();
-  for (const auto& c : w.rig.cameras) truth["cameras"].push_back(camera_json(c));
+  for (const auto& c : w.rig.cameras) truth["cameras"].push_back(camera_to_json(c));
   truth["lidar"] = {{"azimuth_step_deg", o.lidar.azimuth_step_deg}, {"max_range_m", o.lidar.max_range_m},
                     {"min_range_m", o.lidar.min_range_m}, {"units", json::array()}};
   for (const auto& l : w.rig.lidars)
-    truth["lidar"]["units"].push_back({{"name", l.name}, {"egovehicle_SE3_lidar", pose_json(l.ego_SE3_lidar)},
+    truth["lidar"]["units"].push_back({{"name", l.name}, {"egovehicle_SE3_lidar", pose_to_json(l.ego_SE3_lidar)},
                                        {"elevations_deg", l.elevations_deg}, {"first_laser_number", l.first_laser_number}});
   if (w.route)
     truth["route"] = {{"lane_ids", w.route->lane_ids}, {"movement", w.route->movement},

@@ -53,6 +53,36 @@ const std::vector<std::string>& tbv_camera_order() {
   return order;
 }
 
+nlohmann::json pose_to_json(const SE3& pose) {
+  const Eigen::Quaterniond q = pose.quaternion().normalized();
+  return {{"qw", q.w()}, {"qx", q.x()}, {"qy", q.y()}, {"qz", q.z()},
+          {"tx_m", pose.translation().x()}, {"ty_m", pose.translation().y()}, {"tz_m", pose.translation().z()}};
+}
+
+SE3 pose_from_json(const nlohmann::json& j) {
+  return SE3::from_quaternion(j.at("qw"), j.at("qx"), j.at("qy"), j.at("qz"), j.at("tx_m"), j.at("ty_m"), j.at("tz_m"));
+}
+
+nlohmann::json camera_to_json(const SimCamera& c) {
+  return {{"name", c.name}, {"width_px", c.width}, {"height_px", c.height}, {"fx_px", c.fx}, {"fy_px", c.fy},
+          {"cx_px", c.cx}, {"cy_px", c.cy}, {"egovehicle_SE3_camera", pose_to_json(c.ego_SE3_cam)},
+          {"phase_offset_ns", c.phase_offset_ns}};
+}
+
+SimCamera camera_from_json(const nlohmann::json& j) {
+  SimCamera c;
+  c.name = j.at("name");
+  c.width = j.at("width_px");
+  c.height = j.at("height_px");
+  c.fx = j.at("fx_px");
+  c.fy = j.at("fy_px");
+  c.cx = j.at("cx_px");
+  c.cy = j.at("cy_px");
+  c.ego_SE3_cam = pose_from_json(j.at("egovehicle_SE3_camera"));
+  c.phase_offset_ns = j.value("phase_offset_ns", c.phase_offset_ns);
+  return c;
+}
+
 SensorRig procedural_rig() {
   SensorRig rig;
   int i = 0;

@@ -9,6 +9,8 @@
 #include <string>
 #include <vector>
 
+#include <nlohmann/json.hpp>
+
 #include "formats/feather.h"
 #include "sim/sim_types.h"
 
@@ -16,6 +18,13 @@ namespace tbv::sim {
 
 /// Calibration row order of TbV: ring cameras sorted by name (front_center first as in AV2).
 const std::vector<std::string>& tbv_camera_order();
+
+/// The truth.json forms of a pose ({qw, qx, qy, qz, tx_m, ty_m, tz_m}) and of a camera; the
+/// readers throw tbv::Error (via nlohmann::json) on a missing field.
+nlohmann::json pose_to_json(const SE3& pose);
+SE3 pose_from_json(const nlohmann::json& j);
+nlohmann::json camera_to_json(const SimCamera& camera);
+SimCamera camera_from_json(const nlohmann::json& j);
 
 SensorRig procedural_rig();
 /// Reads <log>/calibration/{intrinsics,egovehicle_SE3_sensor}.feather.
