@@ -445,7 +445,9 @@ json measure_corner(const cv::Mat& ego, const TruthCamera& cam, const TruthWorld
       const TruthHit h = cam.cast(ci - half + c, cj - half + r, o.max_range_m + 50);
       if (h.box || !h.ground) continue;
       const Eigen::Vector2d p = h.point.head<2>();
-      const bool inside = point_in_polygon(p, q.ring);
+      // Any crossing, not only this one: the rendered mask has every crossing's pixels, and real
+      // maps have adjacent or overlapping crossings.
+      const bool inside = point_in_polygon(p, q.ring) || w.paint->crosswalk_at(p) != nullptr;
       truth.at<std::uint8_t>(r, c) = inside ? 255 : 0;
       care.at<std::uint8_t>(r, c) = 255;
       near_line.at<std::uint8_t>(r, c) = !inside && w.paint->on_line(p, 0.0, false, true) ? 255 : 0;
