@@ -52,7 +52,8 @@ std::string ustar_header(std::string_view name, std::uint64_t size) {
   std::memcpy(h + 263, "00", 2);                  // version
   put_octal(h + 329, 8, 0, name);                 // devmajor
   put_octal(h + 337, 8, 0, name);                 // devminor
-  std::memcpy(h + 345, prefix.data(), prefix.size());  // prefix[155]
+  // prefix[155]; an empty string_view may hold a null pointer, which memcpy must not get.
+  if (!prefix.empty()) std::memcpy(h + 345, prefix.data(), prefix.size());
   // Checksum: the header's byte sum with the checksum field read as spaces.
   std::memset(h + 148, ' ', 8);
   std::uint64_t sum = 0;
