@@ -33,7 +33,12 @@ test: build
 asan: deps
 	cmake --preset asan > /dev/null
 	cmake --build build-asan -j$(JOBS)
-	ctest --preset asan -j$(CTEST_JOBS) -L unit
+	ctest --preset asan -j$(CTEST_JOBS) -L unit $(if $(ASAN_EXCLUDE),-E "$(ASAN_EXCLUDE)")
+
+# Tests that simulate whole logs take over 8 min each in a Debug + ASan build on 2 cores; the
+# simulator's code is still covered under ASan by the sim geometry, texture and town tests.
+# `make asan ASAN_EXCLUDE=` runs them too.
+ASAN_EXCLUDE ?= ^SmallLog\.|^EgoViewE2E\.
 
 fuzz: deps
 	cmake --preset fuzz > /dev/null
