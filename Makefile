@@ -38,7 +38,7 @@ asan: deps
 # Tests that simulate whole logs take over 8 min each in a Debug + ASan build on 2 cores; the
 # simulator's code is still covered under ASan by the sim geometry, texture and town tests.
 # `make asan ASAN_EXCLUDE=` runs them too.
-ASAN_EXCLUDE ?= ^SmallLog\.|^SimLog\.|^EgoViewE2E\.
+ASAN_EXCLUDE ?= ^SmallLog\.|^SimLog\.|^EgoViewE2E\.|^OrthoStageEndToEnd\.
 
 fuzz: deps
 	cmake --preset fuzz > /dev/null
