@@ -55,6 +55,21 @@ void outline_change(cv::Mat& tile, const json& box, const BevCanvas& canvas) {
                 cv::Point(px(std::max(a.x(), b.x())) + 3, px(std::max(a.y(), b.y())) + 3), kMagenta, 2);
 }
 
+/// Outlines on a tile the bounding box of the pixels where two full-size renderings differ (the
+/// ego-view has no change box in image space; the difference is exactly what the change drew).
+void outline_difference(cv::Mat& tile, const cv::Mat& a, const cv::Mat& b) {
+  if (a.size() != b.size() || a.type() != b.type()) return;
+  cv::Mat diff, mask;
+  cv::absdiff(a, b, diff);
+  cv::cvtColor(diff, mask, cv::COLOR_RGB2GRAY);
+  const cv::Rect box = cv::boundingRect(mask > 0);
+  if (box.area() == 0) return;
+  const double sx = static_cast<double>(tile.cols) / a.cols, sy = static_cast<double>(tile.rows) / a.rows;
+  cv::rectangle(tile, cv::Point(static_cast<int>(box.x * sx) - 3, static_cast<int>(box.y * sy) - 3),
+                cv::Point(static_cast<int>((box.x + box.width) * sx) + 3, static_cast<int>((box.y + box.height) * sy) + 3),
+                kMagenta, 2);
+}
+
 struct FrameRef {
   std::string log_id;
   ShardFrame frame;
@@ -126,10 +141,13 @@ cv::Mat ego_frame_row(const fs::path& out_root, const FrameRef& ref, int tile_px
   caption(map, "ego map (no_change)");
   caption(blend, "blend");
   std::vector<cv::Mat> tiles = {sensor, map, blend};
+  const cv::Mat positive = image::read_image(dir / (ts + ".ego_map.png"));
   for (ChangeType type : kAllVariants) {
     if (type == ChangeType::NoChange) continue;
     const std::string name(to_string(type));
-    cv::Mat tile = tile_of(dir / (ts + "." + name + ".ego_map.png"), size);
+    const fs::path negative_path = dir / (ts + "." + name + ".ego_map.png");
+    cv::Mat tile = tile_of(negative_path, size);
+    if (fs::exists(negative_path, ec)) outline_difference(tile, positive, image::read_image(negative_path));
     caption(tile, name);
     tiles.push_back(tile);
   }
@@ -192,7 +210,7 @@ std::string html_page(const json& manifest, const json& accuracy, const std::vec
   }
   html += "<h2>Frames</h2>\n<p>BEV: sensor | map | blend | the six negatives (change outlined in magenta); "
           "below it, when the corpus has the ego-view: front camera | ego map | blend | the negatives that pass "
-          "the ego-view gate</p>\n";
+          "the ego-view gate (what the change redrew outlined in magenta)</p>\n";
   for (const auto& t : thumbs) html += "<p><img src=\"" + t + "\" alt=\"" + t + "\"></p>\n";
   return html + "</body></html>\n";
 }

@@ -4,7 +4,8 @@
 #   2. a second run does nothing and says so;
 #   3. kill -9 at random points (KILLS times, default 5) then a resume -> byte-identical corpus;
 #   4. -j1 with one thread per stage -> byte-identical corpus;
-#   5. viewpoint both packs BEV and ego-view samples; viewpoint egoview skips the BEV stages
+#   5. viewpoint both packs BEV and ego-view samples (and tbv-report draws a row of each per
+#      frame); viewpoint egoview skips the BEV stages
 #      and packs ego-view samples only; switching back re-runs nothing and gives the same corpus;
 #   6. a changed perturb value re-runs exactly perturb and egoview (+ shard); a rebuilt
 #      rasterize binary re-runs exactly rasterize (+ shard);
@@ -88,6 +89,16 @@ ok = m["viewpoint"] == "both" and views["bev"]["samples"] > 0 and views["egoview
 ok = ok and views["egoview"]["samples_per_variant"].get("no_change", 0) == views["egoview"]["frames"]
 sys.exit(0 if ok else 1)
 PY
+check "tbv-report: a BEV row and an ego-view row per frame, the ego yields in index.html" bash -c "
+  '$bin/tbv-report' --out '$work/A' --frames 2 --tile-px 100 > /dev/null 2>&1 && python3 - '$work/A/report' <<'PY'
+import struct, sys
+png = open(sys.argv[1] + '/contact_sheet.png', 'rb').read(32)
+width, height = struct.unpack('>II', png[16:24])
+ego_row = round(100 * 2048 / 1550)  # the simulated front camera is 1550 x 2048, as TbV's
+html = open(sys.argv[1] + '/index.html').read()
+print(f'  contact sheet {width} x {height} (expected 900 x {2 * (100 + ego_row)})')
+sys.exit(0 if (width, height) == (900, 2 * (100 + ego_row)) and 'egoview no_change' in html else 1)
+PY"
 cp "$work/config.yaml" "$work/ego_only.yaml"; echo "viewpoint: egoview" >> "$work/ego_only.yaml"
 make --no-print-directory -s corpus BUILD="$build" SKIP_BUILD=1 LOGS="$work/logs" OUT="$work/A" CONFIG="$work/ego_only.yaml" -j2 > "$work/run_ego.txt" 2>&1 || true
 ran=$(grep -oE '^\[corpus\] [^ ]+ [a-z]+: ok' "$work/run_ego.txt" | awk '{print $3}' | sort -u | tr -d ':' | xargs || true)
