@@ -12,5 +12,6 @@ foreach(src IN LISTS bench_sources)
   add_executable(tbv_bench_${name} ${src})
   target_link_libraries(tbv_bench_${name} PRIVATE ${tbv_all_wings} benchmark::benchmark_main)
   target_compile_definitions(tbv_bench_${name} PRIVATE TBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
+  target_include_directories(tbv_bench_${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)  # header-only scenes
   tbv_target_defaults(tbv_bench_${name})
 endforeach()

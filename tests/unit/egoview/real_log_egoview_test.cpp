@@ -15,39 +15,15 @@
 #include "log/calibration.h"
 #include "map/local_map.h"
 #include "map/vector_map.h"
+#include "real_ego_scene.h"
 #include "test_support.h"
 
 namespace tbv {
 namespace {
 
-constexpr std::int64_t kSweepTs = 315966265259836000;
+using RealScene = testing::RealEgoScene;
 
-struct RealScene {
-  VectorMap map;
-  GroundRaster ground;
-  PinholeCamera camera;
-  SE3 city_SE3_ego;
-  std::vector<Eigen::Vector3f> points;  // the sweep, ego frame
-  DepthMap depth;
-};
-
-RealScene load_scene(const std::filesystem::path& data) {
-  const auto log = data / "av2_sensor" / testing::kSampleLogId;
-  const std::string id = testing::kSampleLogId;
-  RealScene s;
-  s.map = VectorMap::load_file(log / "map" / ("log_map_archive_" + id + "____PIT_city_47896.json"));
-  s.ground = GroundRaster::load(log / "map" / (id + "_ground_height_surface____PIT.npy"),
-                                log / "map" / (id + "___img_Sim2_city.json"));
-  const Calibration calibration =
-      read_calibration(log / "calibration/egovehicle_SE3_sensor.feather", log / "calibration/intrinsics.feather");
-  s.camera = calibration.find_camera("ring_front_center")->camera();
-  s.city_SE3_ego = read_pose_table(log / "city_SE3_egovehicle.feather").at(kSweepTs, 0).pose;
-  const LidarSweep sweep = read_lidar_sweep(log / "sensors/lidar" / (std::to_string(kSweepTs) + ".feather"));
-  s.points.resize(sweep.size());
-  for (std::size_t i = 0; i < sweep.size(); ++i) s.points[i] = {sweep.x[i], sweep.y[i], sweep.z[i]};
-  s.depth = DepthMap::from_sweep(s.points, SE3(), s.camera);
-  return s;
-}
+RealScene load_scene(const std::filesystem::path& data) { return testing::load_real_ego_scene(data); }
 
 TEST(RealLogEgoView, OcclusionOnlyRemovesPixelsAndTheRoadIsDrawn) {
   TBV_REQUIRE_SAMPLE_DATA(data);
