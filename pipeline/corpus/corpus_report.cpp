@@ -25,16 +25,23 @@ namespace {
 
 const cv::Scalar kMagenta(255, 0, 255);
 
-/// The image scaled to `size` (a dark tile when the file does not exist).
-cv::Mat tile_of(const fs::path& file, cv::Size size) {
-  std::error_code ec;
-  if (!fs::exists(file, ec)) return cv::Mat(size, CV_8UC3, cv::Scalar(40, 40, 40));
-  cv::Mat image = image::read_image(file);
+/// An image as a 3-channel tile of `size`.
+cv::Mat tile_from(cv::Mat image, cv::Size size) {
   if (image.channels() == 1) cv::cvtColor(image, image, cv::COLOR_GRAY2RGB);
   if (image.channels() == 4) cv::cvtColor(image, image, cv::COLOR_RGBA2RGB);
   cv::Mat tile;
   cv::resize(image, tile, size, 0, 0, cv::INTER_AREA);
   return tile;
+}
+
+/// The tile of a missing output (an impossible or invisible change).
+cv::Mat dark_tile(cv::Size size) { return cv::Mat(size, CV_8UC3, cv::Scalar(40, 40, 40)); }
+
+/// The image file scaled to `size` (a dark tile when the file does not exist).
+cv::Mat tile_of(const fs::path& file, cv::Size size) {
+  std::error_code ec;
+  if (!fs::exists(file, ec)) return dark_tile(size);
+  return tile_from(image::read_image(file), size);
 }
 
 cv::Mat tile_of(const fs::path& file, int tile_px) { return tile_of(file, cv::Size(tile_px, tile_px)); }
@@ -128,10 +135,12 @@ cv::Mat ego_frame_row(const fs::path& out_root, const FrameRef& ref, int tile_px
   const std::string ts = std::to_string(ref.frame.timestamp_ns);
   std::error_code ec;
   if (!fs::exists(dir / (ts + ".ego_sensor.jpg"), ec)) return {};
-  const cv::Mat full = image::read_image(dir / (ts + ".ego_sensor.jpg"));
-  const cv::Size size(tile_px, static_cast<int>(std::lround(static_cast<double>(tile_px) * full.rows / full.cols)));
-  cv::Mat sensor = tile_of(dir / (ts + ".ego_sensor.jpg"), size);
-  cv::Mat map = tile_of(dir / (ts + ".ego_map.png"), size);
+  const cv::Mat camera_image = image::read_image(dir / (ts + ".ego_sensor.jpg"));
+  const cv::Size size(tile_px, static_cast<int>(std::lround(static_cast<double>(tile_px) * camera_image.rows /
+                                                            camera_image.cols)));
+  const cv::Mat positive = image::read_image(dir / (ts + ".ego_map.png"));
+  cv::Mat sensor = tile_from(camera_image, size);
+  cv::Mat map = tile_from(positive, size);
   cv::Mat blend;
   cv::addWeighted(sensor, 0.5, map, 0.5, 0.0, blend);
   cv::Mat gray;
@@ -141,13 +150,16 @@ cv::Mat ego_frame_row(const fs::path& out_root, const FrameRef& ref, int tile_px
   caption(map, "ego map (no_change)");
   caption(blend, "blend");
   std::vector<cv::Mat> tiles = {sensor, map, blend};
-  const cv::Mat positive = image::read_image(dir / (ts + ".ego_map.png"));
   for (ChangeType type : kAllVariants) {
     if (type == ChangeType::NoChange) continue;
     const std::string name(to_string(type));
     const fs::path negative_path = dir / (ts + "." + name + ".ego_map.png");
-    cv::Mat tile = tile_of(negative_path, size);
-    if (fs::exists(negative_path, ec)) outline_difference(tile, positive, image::read_image(negative_path));
+    cv::Mat tile = dark_tile(size);
+    if (fs::exists(negative_path, ec)) {
+      const cv::Mat negative = image::read_image(negative_path);
+      tile = tile_from(negative, size);
+      outline_difference(tile, positive, negative);
+    }
     caption(tile, name);
     tiles.push_back(tile);
   }

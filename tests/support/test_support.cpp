@@ -6,7 +6,10 @@
 #include <atomic>
 #include <cstdio>
 #include <cstdlib>
+#include <sstream>
 #include <sys/wait.h>
+
+#include "core/stage_runner.h"
 
 namespace tbv::testing {
 
@@ -62,6 +65,22 @@ CommandResult run_command(const std::string& command) {
   const int status = ::pclose(pipe);
   result.exit_code = WIFEXITED(status) ? WEXITSTATUS(status) : -1;
   return result;
+}
+
+std::string last_line(const std::string& text) {
+  std::istringstream in(text);
+  std::string line, last;
+  while (std::getline(in, line))
+    if (!line.empty()) last = line;
+  return last;
+}
+
+int run_stage(Stage& stage, std::vector<std::string> args) {
+  std::vector<char*> argv;
+  static std::string program = "tbv-test";
+  argv.push_back(program.data());
+  for (auto& a : args) argv.push_back(a.data());
+  return run_stage_main(stage, static_cast<int>(argv.size()), argv.data());
 }
 
 }  // namespace tbv::testing

@@ -5,6 +5,7 @@
 #include <filesystem>
 #include <optional>
 #include <string>
+#include <vector>
 
 namespace tbv::testing {
 
@@ -45,7 +46,18 @@ struct CommandResult {
 };
 CommandResult run_command(const std::string& command);
 
+/// The last non-empty line of a command's output (tbv-simulate prints the log id there).
+std::string last_line(const std::string& text);
+
 }  // namespace tbv::testing
+
+namespace tbv {
+class Stage;
+namespace testing {
+/// Runs a stage's main() in-process with these arguments (after a program name).
+int run_stage(Stage& stage, std::vector<std::string> args);
+}  // namespace testing
+}  // namespace tbv
 
 /// Skips the current test (with a message) when the shared sample data is absent.
 #define TBV_REQUIRE_SAMPLE_DATA(var)                                                   \

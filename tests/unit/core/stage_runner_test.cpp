@@ -38,21 +38,13 @@ class DownstreamStage : public CopyStage {
   }
 };
 
-int run(Stage& stage, std::vector<std::string> args) {
-  std::vector<char*> argv;
-  static std::string program = "tbv-test";
-  argv.push_back(program.data());
-  for (auto& a : args) argv.push_back(a.data());
-  return run_stage_main(stage, static_cast<int>(argv.size()), argv.data());
-}
-
 TEST(StageRunner, WritesOutputsAndRecordPerLog) {
   testing::ScratchDir dir;
   write_file_atomic(dir / "logs/good/input.txt", "hello");
   write_file_atomic(dir / "logs/bad/input.txt", "bad");
   const std::string config = (testing::source_dir() / "configs/default.yaml").string();
   CopyStage stage;
-  const int code = run(stage, {"--config", config, "--out", (dir / "out").string(), "-q",
+  const int code = testing::run_stage(stage, {"--config", config, "--out", (dir / "out").string(), "-q",
                                (dir / "logs/good").string(), (dir / "logs/bad").string()});
   EXPECT_EQ(code, 1);  // one log failed
 
@@ -84,12 +76,12 @@ TEST(StageRunner, RerunReplacesOutputsAndIsByteIdentical) {
   write_file_atomic(dir / "logs/a/input.txt", "v1");
   const std::string config = (testing::source_dir() / "configs/default.yaml").string();
   CopyStage stage;
-  ASSERT_EQ(run(stage, {"--config", config, "--out", (dir / "out").string(), "-q", (dir / "logs/a").string()}), 0);
+  ASSERT_EQ(testing::run_stage(stage, {"--config", config, "--out", (dir / "out").string(), "-q", (dir / "logs/a").string()}), 0);
   const std::string first = read_file(dir / "out/a/copy/record.json");
-  ASSERT_EQ(run(stage, {"--config", config, "--out", (dir / "out").string(), "-q", (dir / "logs/a").string()}), 0);
+  ASSERT_EQ(testing::run_stage(stage, {"--config", config, "--out", (dir / "out").string(), "-q", (dir / "logs/a").string()}), 0);
   EXPECT_EQ(read_file(dir / "out/a/copy/record.json"), first);
   // A config change in a section the stage reads changes the record's config hash.
-  ASSERT_EQ(run(stage, {"--config", config, "--set", "ingest.frame_spacing_m=4", "--out", (dir / "out").string(),
+  ASSERT_EQ(testing::run_stage(stage, {"--config", config, "--set", "ingest.frame_spacing_m=4", "--out", (dir / "out").string(),
                         "-q", (dir / "logs/a").string()}),
             0);
   EXPECT_NE(read_file(dir / "out/a/copy/record.json"), first);
@@ -100,13 +92,13 @@ TEST(StageRunner, UpstreamMustHaveSucceeded) {
   write_file_atomic(dir / "logs/a/input.txt", "v1");
   const std::string config = (testing::source_dir() / "configs/default.yaml").string();
   DownstreamStage down;
-  EXPECT_EQ(run(down, {"--config", config, "--out", (dir / "out").string(), "-q", (dir / "logs/a").string()}), 1);
+  EXPECT_EQ(testing::run_stage(down, {"--config", config, "--out", (dir / "out").string(), "-q", (dir / "logs/a").string()}), 1);
   const auto record = read_record(dir / "out/a/down");
   ASSERT_TRUE(record);
   EXPECT_NE(record->error.find("stage 'copy' has not run"), std::string::npos);
   CopyStage copy;
-  ASSERT_EQ(run(copy, {"--config", config, "--out", (dir / "out").string(), "-q", (dir / "logs/a").string()}), 0);
-  ASSERT_EQ(run(down, {"--config", config, "--out", (dir / "out").string(), "-q", (dir / "logs/a").string()}), 0);
+  ASSERT_EQ(testing::run_stage(copy, {"--config", config, "--out", (dir / "out").string(), "-q", (dir / "logs/a").string()}), 0);
+  ASSERT_EQ(testing::run_stage(down, {"--config", config, "--out", (dir / "out").string(), "-q", (dir / "logs/a").string()}), 0);
   const auto ok = read_record(dir / "out/a/down");
   ASSERT_TRUE(ok && ok->ok());
   ASSERT_EQ(ok->inputs.size(), 1u);
@@ -118,14 +110,14 @@ TEST(StageRunner, InvalidLogIdNeverWritesOutsideTheOutputRoot) {
   write_file_atomic(dir / "logs/x y/input.txt", "v1");
   const std::string config = (testing::source_dir() / "configs/default.yaml").string();
   CopyStage stage;
-  EXPECT_EQ(run(stage, {"--config", config, "--out", (dir / "out").string(), "-q", (dir / "logs/x y").string()}), 1);
+  EXPECT_EQ(testing::run_stage(stage, {"--config", config, "--out", (dir / "out").string(), "-q", (dir / "logs/x y").string()}), 1);
   EXPECT_FALSE(fs::exists(dir / "out"));
 }
 
 TEST(StageRunner, UsageErrorsExitWith2) {
   CopyStage stage;
-  EXPECT_EQ(run(stage, {"--no-such-option"}), 2);
-  EXPECT_EQ(run(stage, {"--config", "/nonexistent/config.yaml", "--out", "x", "y"}), 2);
+  EXPECT_EQ(testing::run_stage(stage, {"--no-such-option"}), 2);
+  EXPECT_EQ(testing::run_stage(stage, {"--config", "/nonexistent/config.yaml", "--out", "x", "y"}), 2);
 }
 
 }  // namespace

@@ -22,14 +22,6 @@ namespace {
 
 namespace fs = std::filesystem;
 
-std::string last_line(const std::string& text) {
-  std::istringstream in(text);
-  std::string line, last;
-  while (std::getline(in, line))
-    if (!line.empty()) last = line;
-  return last;
-}
-
 double luminance(const cv::Vec3b& rgb) { return 0.299 * rgb[0] + 0.587 * rgb[1] + 0.114 * rgb[2]; }
 
 /// The simulator's paint (configs/sim.yaml texture:): lines 0.15 m, doubles 0.12 m at +-0.15 m,
@@ -58,7 +50,7 @@ TEST(EgoViewE2E, SimulatedLogMarkingsLandOnPaintAndOutputsAreDeterministic) {
   const auto sim = testing::run_command(fmt::format("{} --out {} --duration 2 --threads 2 2>/dev/null",
                                                     (bin / "tbv-simulate").string(), (dir / "logs").string()));
   ASSERT_EQ(sim.exit_code, 0) << sim.output;
-  const std::string log_id = last_line(sim.output);
+  const std::string log_id = testing::last_line(sim.output);
   const fs::path log_dir = dir / "logs" / log_id;
   for (const char* threads : {"1", "2"}) {
     const fs::path out = dir / (std::string("out") + threads);
@@ -149,7 +141,7 @@ TEST(EgoViewE2E, LabelsUnderBothVisibilityRules) {
   const auto sim = testing::run_command(fmt::format("{} --out {} --duration 1 --threads 2 2>/dev/null",
                                                     (bin / "tbv-simulate").string(), (dir / "logs").string()));
   ASSERT_EQ(sim.exit_code, 0) << sim.output;
-  const std::string log_id = last_line(sim.output);
+  const std::string log_id = testing::last_line(sim.output);
   const fs::path log_dir = dir / "logs" / log_id, out = dir / "out";
   const auto ingest = testing::run_command(
       fmt::format("{} --config {} --out {} {} 2>&1", (bin / "tbv-ingest").string(), config, out.string(), log_dir.string()));

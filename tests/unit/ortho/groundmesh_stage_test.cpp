@@ -12,14 +12,6 @@
 namespace tbv {
 namespace {
 
-int run(Stage& stage, std::vector<std::string> args) {
-  std::vector<char*> argv;
-  static std::string program = "tbv-test";
-  argv.push_back(program.data());
-  for (auto& a : args) argv.push_back(a.data());
-  return run_stage_main(stage, static_cast<int>(argv.size()), argv.data());
-}
-
 std::string test_config() { return (testing::source_dir() / "configs" / "test.yaml").string(); }
 
 // Ingest + groundmesh on the real sample log (poses and map, no camera images).
@@ -29,9 +21,9 @@ TEST(GroundMeshStage, RealSampleLogEndToEnd) {
   testing::ScratchDir dir;
   const std::string out = (dir / "out").string();
   IngestStage ingest;
-  ASSERT_EQ(run(ingest, {"--config", test_config(), "--out", out, "-q", log.string()}), 0);
+  ASSERT_EQ(testing::run_stage(ingest, {"--config", test_config(), "--out", out, "-q", log.string()}), 0);
   GroundMeshStage stage;
-  ASSERT_EQ(run(stage, {"--config", test_config(), "--out", out, "-q", "--threads", "2", log.string()}), 0);
+  ASSERT_EQ(testing::run_stage(stage, {"--config", test_config(), "--out", out, "-q", "--threads", "2", log.string()}), 0);
 
   const fs::path stage_dir = dir / "out" / testing::kSampleLogId / "groundmesh";
   const auto record = read_record(stage_dir);
@@ -78,7 +70,7 @@ TEST(GroundMeshStage, RealSampleLogEndToEnd) {
   // Same inputs, another thread count: byte-identical outputs.
   const std::string drc = read_file(stage_dir / "mesh.drc");
   const std::string sidecar = read_file(stage_dir / "mesh.json");
-  ASSERT_EQ(run(stage, {"--config", test_config(), "--out", out, "-q", "--threads", "1", log.string()}), 0);
+  ASSERT_EQ(testing::run_stage(stage, {"--config", test_config(), "--out", out, "-q", "--threads", "1", log.string()}), 0);
   EXPECT_EQ(read_file(stage_dir / "mesh.drc"), drc);
   EXPECT_EQ(read_file(stage_dir / "mesh.json"), sidecar);
 }
@@ -88,7 +80,7 @@ TEST(GroundMeshStage, FailsWithoutIngest) {
   const fs::path log = data / "av2_sensor" / testing::kSampleLogId;
   testing::ScratchDir dir;
   GroundMeshStage stage;
-  EXPECT_EQ(run(stage, {"--config", test_config(), "--out", (dir / "out").string(), "-q", log.string()}), 1);
+  EXPECT_EQ(testing::run_stage(stage, {"--config", test_config(), "--out", (dir / "out").string(), "-q", log.string()}), 1);
   const auto record = read_record(dir / "out" / testing::kSampleLogId / "groundmesh");
   ASSERT_TRUE(record);
   EXPECT_EQ(record->status, "failed");

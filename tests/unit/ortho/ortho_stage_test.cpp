@@ -8,7 +8,6 @@
 
 #include <filesystem>
 #include <fstream>
-#include <sstream>
 #include <string>
 
 #include "core/files.h"
@@ -23,14 +22,6 @@ namespace tbv {
 namespace {
 
 namespace fs = std::filesystem;
-
-std::string last_line(const std::string& text) {
-  std::istringstream in(text);
-  std::string line, last;
-  while (std::getline(in, line))
-    if (!line.empty()) last = line;
-  return last;
-}
 
 fs::path find_map_file(const fs::path& log_dir) {
   for (const auto& entry : fs::directory_iterator(log_dir / "map"))
@@ -48,7 +39,7 @@ TEST(OrthoStageEndToEnd, SimulatedLogIsCoveredAndShowsThePaint) {
   const auto sim = testing::run_command((bin / "tbv-simulate").string() + " --out " + logs.string() +
                                         " --duration 4 --threads 2 2>/dev/null");
   ASSERT_EQ(sim.exit_code, 0) << sim.output;
-  const std::string log_id = last_line(sim.output);
+  const std::string log_id = testing::last_line(sim.output);
   const fs::path log_dir = logs / log_id;
   ASSERT_TRUE(fs::is_directory(log_dir)) << log_id;
   for (const char* stage : {"tbv-ingest", "tbv-groundmesh", "tbv-ortho"}) {
