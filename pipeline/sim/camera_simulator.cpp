@@ -65,34 +65,6 @@ void sqrt16(float* x) {
 #endif
 }
 
-/// exp(-x) for x >= 0 without libm, 4 lanes at a time: a degree-7 Taylor polynomial at
-/// x / 32, then squared five times. Relative error < 1e-4 over [0, 20]; beyond, ~0. The scalar
-/// fallback performs the same operations in the same order, so both give the same bits.
-void exp_neg16(const float* x, float* out) {
-#if defined(__SSE2__)
-  const __m128 cap = _mm_set1_ps(20.0f), scale = _mm_set1_ps(-1.0f / 32.0f);
-  static const float kCoef[7] = {1.0f / 5040, 1.0f / 720, 1.0f / 120, 1.0f / 24, 1.0f / 6, 1.0f / 2, 1.0f};
-  for (int i = 0; i < kLanes; i += 4) {
-    const __m128 y = _mm_mul_ps(_mm_min_ps(_mm_load_ps(x + i), cap), scale);
-    __m128 p = _mm_set1_ps(kCoef[0]);
-    for (int k = 1; k < 7; ++k) p = _mm_add_ps(_mm_set1_ps(kCoef[k]), _mm_mul_ps(y, p));
-    p = _mm_add_ps(_mm_set1_ps(1.0f), _mm_mul_ps(y, p));
-    for (int k = 0; k < 5; ++k) p = _mm_mul_ps(p, p);
-    _mm_store_ps(out + i, p);
-  }
-#else
-  static const float kCoef[7] = {1.0f / 5040, 1.0f / 720, 1.0f / 120, 1.0f / 24, 1.0f / 6, 1.0f / 2, 1.0f};
-  for (int i = 0; i < kLanes; ++i) {
-    const float y = std::min(x[i], 20.0f) * (-1.0f / 32.0f);
-    float p = kCoef[0];
-    for (int k = 1; k < 7; ++k) p = kCoef[k] + y * p;
-    p = 1.0f + y * p;
-    for (int k = 0; k < 5; ++k) p *= p;
-    out[i] = p;
-  }
-#endif
-}
-
 /// round(clamp(rgb * gain + sigma * noise, 0, 255)) of 16 lanes (half up), as integers.
 void quantise16(const float* rgb, float gain, float sigma, const float* noise, std::int32_t* out) {
 #if defined(__SSE2__)
@@ -111,6 +83,39 @@ void quantise16(const float* rgb, float gain, float sigma, const float* noise, s
 #endif
 }
 
+/// Unit-variance sensor noise shared by every image: kNoiseEntries pixels x 3 channels, each
+/// value the sum of three hashed 7-bit uniforms at their bin centres, rescaled (approximately
+/// standard normal), stored exactly as (2 s - 381) / 128 in int16. An image reads it from a
+/// seeded offset (pixel p uses entry (offset + p) mod kNoiseEntries): the noise differs between
+/// images and timestamps, never repeats within an image (4 Mi entries, more than the largest
+/// image's pixels), costs one load per pixel and channel, and does not depend on the thread count.
+constexpr std::size_t kNoiseEntries = std::size_t{1} << 22;
+
+struct NoiseTable {
+  std::vector<std::int16_t> channel[3];
+  NoiseTable() {
+    constexpr std::uint64_t kFields = 0x7Full | (0x7Full << 21) | (0x7Full << 42);
+    for (auto& c : channel) c.resize(kNoiseEntries);
+    for (std::size_t k = 0; k < kNoiseEntries; ++k) {
+      // One 64-bit hash holds 3 channels x 3 seven-bit uniforms (channel c in bits 21c ..
+      // 21c + 20); the three fields of all channels are summed at once, each sum (< 512) in its slot.
+      const std::uint64_t h = mix(0x5E4501A7E5u ^ k);
+      const std::uint64_t sums = (h & kFields) + ((h >> 7) & kFields) + ((h >> 14) & kFields);
+      for (int ch = 0; ch < 3; ++ch)
+        channel[ch][k] = static_cast<std::int16_t>(2 * static_cast<int>((sums >> (21 * ch)) & 511) - 381);
+    }
+  }
+};
+
+const NoiseTable& noise_table() {
+  static const NoiseTable table;
+  return table;
+}
+
+/// Haze weight 1 - exp(-t / haze_distance) tabulated over [0, max_range] (nearest entry: the
+/// weight changes by < 3e-4 between entries, a hundredth of a grey level).
+constexpr int kHazeSteps = 4096;
+
 /// What every packet of one image shares.
 struct Frame {
   int width = 0, height = 0;
@@ -121,8 +126,11 @@ struct Frame {
   const std::uint8_t* body_px = nullptr;  // body.data (nullptr: no body), read per ray
   float sun[3];
   float gain[3];
-  float noise_sigma = 0, inv_fx = 0, inv_haze = 0, max_range = 0;
-  std::uint64_t noise_seed = 0;
+  float noise_sigma = 0, inv_fx = 0, max_range = 0;
+  std::vector<float> haze;            // kHazeSteps + 1 weights, entry k at t = k * max_range / kHazeSteps
+  float haze_index_scale = 0;         // t -> entry
+  const NoiseTable* noise = nullptr;
+  std::size_t noise_offset = 0;       // seeded start of this image in the noise table
 };
 
 /// One 4x4 packet in structure-of-arrays form.
@@ -146,6 +154,7 @@ Frame make_frame(const SimCamera& cam, const SE3& city_SE3_ego, const CameraRend
     cv::polylines(f.body, polys, true, cv::Scalar(255), 1, cv::LINE_8);  // outline included, like PIL
     f.body_px = f.body.data;
   }
+
   const SE3 city_SE3_cam = city_SE3_ego * cam.ego_SE3_cam;
   const Eigen::Matrix3d R = city_SE3_cam.rotation();
   f.origin = city_SE3_cam.translation();
@@ -163,9 +172,13 @@ Frame make_frame(const SimCamera& cam, const SE3& city_SE3_ego, const CameraRend
   for (int v = 0; v < cam.height; ++v) f.b_row[static_cast<std::size_t>(v)] = static_cast<float>((v - cam.cy) / cam.fy);
   f.noise_sigma = static_cast<float>(o.noise_sigma);
   f.inv_fx = static_cast<float>(1.0 / cam.fx);
-  f.inv_haze = static_cast<float>(1.0 / o.haze_distance_m);
   f.max_range = static_cast<float>(o.max_range_m);
-  f.noise_seed = seed;
+  f.haze.resize(kHazeSteps + 1);
+  for (int k = 0; k <= kHazeSteps; ++k)
+    f.haze[static_cast<std::size_t>(k)] = static_cast<float>(-std::expm1(-o.max_range_m * k / kHazeSteps / o.haze_distance_m));
+  f.haze_index_scale = static_cast<float>(kHazeSteps / o.max_range_m);
+  f.noise = &noise_table();
+  f.noise_offset = static_cast<std::size_t>(mix(seed));
   return f;
 }
 
@@ -233,35 +246,27 @@ void shade(const Frame& f, const SimScene& scene, const CameraRenderOptions& o, 
 
 /// Blends hit surfaces towards the horizon colour with distance.
 void apply_haze(const Frame& f, const CameraRenderOptions& o, Packet& p) {
-  alignas(64) float x[kLanes], clear[kLanes];
-  const float inv_haze = f.inv_haze;
-  for (int i = 0; i < kLanes; ++i) x[i] = p.hits.t[i] * inv_haze;
-  exp_neg16(x, clear);
-  for (int i = 0; i < kLanes; ++i) x[i] = p.hits.hit[i] ? 1.0f - clear[i] : 0.0f;  // haze weight
+  alignas(64) float w[kLanes];
+  const float scale = f.haze_index_scale;
+  for (int i = 0; i < kLanes; ++i) {
+    const auto k = static_cast<std::size_t>(std::min(p.hits.t[i], f.max_range) * scale + 0.5f);
+    w[i] = p.hits.hit[i] ? f.haze[k] : 0.0f;
+  }
   for (int ch = 0; ch < 3; ++ch) {
     const float horizon = o.sky_horizon[ch];
-    for (int i = 0; i < kLanes; ++i) p.rgb[ch][i] += (horizon - p.rgb[ch][i]) * x[i];
+    for (int i = 0; i < kLanes; ++i) p.rgb[ch][i] += (horizon - p.rgb[ch][i]) * w[i];
   }
 }
 
-/// Seeded sensor noise of lane i in grey levels per unit sigma, channel by channel: one 64-bit
-/// hash per pixel holds 3 channels x 3 seven-bit uniforms (channel c in bits 21c .. 21c + 20).
+/// Sensor noise of the packet's lanes in grey levels per unit sigma, channel by channel.
 void pixel_noise(const Frame& f, int px, int py, float (&noise)[3][kLanes]) {
-  // The three 7-bit fields of all channels are summed at once: each channel's sum (< 512)
-  // stays inside its own 21-bit slot.
-  constexpr std::uint64_t kFields = 0x7Full | (0x7Full << 21) | (0x7Full << 42);
+  const NoiseTable& table = *f.noise;
   for (int i = 0; i < kLanes; ++i) {
-    const auto u = static_cast<std::uint64_t>(std::min(px + i % 4, f.width - 1));
-    const auto v = static_cast<std::uint64_t>(std::min(py + i / 4, f.height - 1));
-    const std::uint64_t h = mix(f.noise_seed ^ (v * static_cast<std::uint64_t>(f.width) + u));
-    const std::uint64_t sums = (h & kFields) + ((h >> 7) & kFields) + ((h >> 14) & kFields);
-    for (int ch = 0; ch < 3; ++ch)
-      noise[ch][i] = static_cast<float>(static_cast<int>((sums >> (21 * ch)) & 511));
+    const auto u = static_cast<std::size_t>(std::min(px + i % 4, f.width - 1));
+    const auto v = static_cast<std::size_t>(std::min(py + i / 4, f.height - 1));
+    const std::size_t k = (f.noise_offset + v * static_cast<std::size_t>(f.width) + u) & (kNoiseEntries - 1);
+    for (int ch = 0; ch < 3; ++ch) noise[ch][i] = static_cast<float>(table.channel[ch][k]) * (1.0f / 128.0f);
   }
-  // Approximately standard normal: the sum of three uniforms at their bin centres, rescaled
-  // to unit variance.
-  for (int ch = 0; ch < 3; ++ch)
-    for (int i = 0; i < kLanes; ++i) noise[ch][i] = ((noise[ch][i] + 1.5f) / 128.0f - 1.5f) * 2.0f;
 }
 
 /// Gain, seeded sensor noise and quantisation; writes the packet's pixels inside the image.

@@ -6,13 +6,16 @@
 // (1550x2048) and per side image (1024x775), averaged over iterations, and the same as process
 // CPU time (*_cpu_ms, all threads): on a shared machine wall time varies with the load, CPU time
 // much less.
+// BM_RingCastOnly: the ray casting (Embree) alone, same drive, CPU ns per pixel.
 // BM_RenderFrontCenterAnalytic / BM_RenderSideLeftAnalytic: the per-pixel analytic texture
 // (the old path) for comparison.
 #include <benchmark/benchmark.h>
 
+#include <algorithm>
 #include <chrono>
 #include <ctime>
 #include <memory>
+#include <vector>
 
 #include "sim/camera_simulator.h"
 #include "sim/ground_surface.h"
@@ -110,10 +113,60 @@ void render_analytic(benchmark::State& state, const char* camera) {
   state.counters["cpu_ms_per_image"] = total_cpu / static_cast<double>(state.iterations());
 }
 
+/// Ray casting alone: SimScene::cast16 over every pixel of the 7 ring cameras (4x4 packets,
+/// one thread), rays aimed outside the timing. The Embree share of a camera image. Counter:
+/// CPU ns per pixel (sky packets included: they cost almost nothing).
+void BM_RingCastOnly(benchmark::State& state) {
+  World& w = world();
+  struct Packet {
+    alignas(64) float dx[16], dy[16], dz[16];
+  };
+  const bool valid[16] = {true, true, true, true, true, true, true, true,
+                          true, true, true, true, true, true, true, true};
+  std::vector<std::vector<Packet>> packets(w.rig.cameras.size());
+  std::vector<Eigen::Vector3d> origins(w.rig.cameras.size());
+  tbv::sim::SimScene::Hits16 hits;
+  int frame = 0;
+  double cpu = 0, pixels = 0;
+  for (auto _ : state) {
+    state.PauseTiming();
+    const tbv::SE3 pose = w.pose(frame++ % kFramesPerDrive);
+    for (std::size_t c = 0; c < w.rig.cameras.size(); ++c) {
+      const auto& cam = w.rig.cameras[c];
+      const tbv::SE3 city_SE3_cam = pose * cam.ego_SE3_cam;
+      const Eigen::Matrix3d R = city_SE3_cam.rotation();
+      origins[c] = city_SE3_cam.translation();
+      packets[c].clear();
+      for (int py = 0; py < cam.height; py += 4)
+        for (int px = 0; px < cam.width; px += 4) {
+          Packet& p = packets[c].emplace_back();
+          for (int i = 0; i < 16; ++i) {
+            const int u = std::min(px + i % 4, cam.width - 1), v = std::min(py + i / 4, cam.height - 1);
+            const Eigen::Vector3d d = (R * Eigen::Vector3d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1)).normalized();
+            p.dx[i] = static_cast<float>(d.x());
+            p.dy[i] = static_cast<float>(d.y());
+            p.dz[i] = static_cast<float>(d.z());
+          }
+        }
+      pixels += static_cast<double>(cam.width) * cam.height;
+    }
+    state.ResumeTiming();
+    const double cpu0 = process_cpu_ms();
+    for (std::size_t c = 0; c < packets.size(); ++c)
+      for (const Packet& p : packets[c]) {
+        w.scene.cast16(origins[c], p.dx, p.dy, p.dz, valid, 1000.0f, hits);
+        benchmark::DoNotOptimize(hits.t[0]);
+      }
+    cpu += process_cpu_ms() - cpu0;
+  }
+  state.counters["cpu_ns_per_px"] = cpu * 1e6 / pixels;
+}
+
 void BM_RenderFrontCenterAnalytic(benchmark::State& s) { render_analytic(s, "ring_front_center"); }
 void BM_RenderSideLeftAnalytic(benchmark::State& s) { render_analytic(s, "ring_side_left"); }
 // 120 timestamps = one full 6 s drive from an empty cache (840 images, like a default log).
 BENCHMARK(BM_RingDriveCached)->Unit(benchmark::kMillisecond)->Iterations(kFramesPerDrive)->UseRealTime();
+BENCHMARK(BM_RingCastOnly)->Unit(benchmark::kMillisecond)->Iterations(20)->UseRealTime();
 BENCHMARK(BM_RenderFrontCenterAnalytic)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_RenderSideLeftAnalytic)->Unit(benchmark::kMillisecond)->UseRealTime();
 

@@ -162,6 +162,48 @@ TEST(SimLidar, FlatGroundRangesMatchTheBeamGeometry) {
   }
 }
 
+TEST(SimCamera, SensorNoiseHasTheConfiguredSigmaAndFollowsTheSeed) {
+  // Nothing within range (the ground lies 1 km below), a uniform grey sky: every pixel is
+  // round(100 + sigma * n) with n the unit sensor noise of that pixel and channel.
+  const SimScene scene(flat_grid(-1000.0, 1150, 2150, 20), {});
+  SimCamera cam;
+  cam.name = "ring_side_left";
+  cam.width = 320;
+  cam.height = 240;
+  cam.fx = cam.fy = 200;
+  cam.cx = 160;
+  cam.cy = 120;
+  cam.ego_SE3_cam = SE3(Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix(), Eigen::Vector3d::Zero());
+  CameraRenderOptions o;
+  o.sky_horizon = o.sky_zenith = Rgb(100, 100, 100);
+  o.gain_jitter = 0;
+  o.noise_sigma = 4.0;
+  o.max_range_m = 100.0;
+  const WorldTexture texture({}, {}, {});
+  const SE3 pose = level_pose(1153.0, 2153.0, 0.0, 0.0);
+  const cv::Mat a = render_camera(scene, texture, cam, pose, o, 7);
+  const cv::Mat again = render_camera(scene, texture, cam, pose, o, 7);
+  const cv::Mat other = render_camera(scene, texture, cam, pose, o, 8);
+  EXPECT_EQ(cv::norm(a, again, cv::NORM_INF), 0.0) << "same seed, same image";
+  cv::Scalar mean, stddev;
+  cv::meanStdDev(a.reshape(1), mean, stddev);
+  EXPECT_NEAR(mean[0], 100.0, 0.1);
+  EXPECT_NEAR(stddev[0], std::sqrt(4.0 * 4.0 + 1.0 / 12), 0.15) << "sigma plus rounding";
+  // Another seed gives independent noise: the difference has sqrt(2) times the spread.
+  cv::Mat diff;
+  cv::subtract(a, other, diff, cv::noArray(), CV_32S);
+  cv::meanStdDev(diff.reshape(1), mean, stddev);
+  EXPECT_NEAR(stddev[0], std::sqrt(2.0) * 4.0, 0.25);
+  // Neighbouring pixels and channels are independent too (no stripes, no shared channels).
+  cv::Mat f;
+  a.reshape(1).convertTo(f, CV_64F);
+  f -= 100.0;
+  const cv::Mat left = f.colRange(0, f.cols - 3), right = f.colRange(3, f.cols), next_channel = f.colRange(1, f.cols - 2);
+  const double var = f.dot(f) / static_cast<double>(f.total());
+  EXPECT_LT(std::abs(left.dot(right) / static_cast<double>(left.total()) / var), 0.03);
+  EXPECT_LT(std::abs(left.dot(next_channel) / static_cast<double>(left.total()) / var), 0.03);
+}
+
 TEST(SimRig, TbvSizesRowsAndTimingPhases) {
   const SensorRig rig = procedural_rig();
   ASSERT_EQ(rig.cameras.size(), 7u);
