@@ -86,6 +86,10 @@ if(NOT TBV_FUZZ)
   add_subdirectory(stages)
 endif()
 
+# The shared sample data beside the checkout (tests and benchmarks read it in place;
+# $TBV_SAMPLE_DATA overrides it at run time).
+get_filename_component(TBV_DEFAULT_SAMPLE_DATA ${PROJECT_SOURCE_DIR}/../shared/data ABSOLUTE)
+
 if(TBV_BUILD_TESTS AND NOT TBV_FUZZ)
   enable_testing()
   find_package(GTest REQUIRED)

@@ -39,10 +39,8 @@ def split_member(name):
     return key, dot + rest
 
 
-VIEW_TOTALS = {}  # view -> samples seen in all shards
-
-
-def check_shard(path, errors):
+def check_shard(path, errors, view_totals):
+    """Checks one shard; adds its samples per view to view_totals and returns its sample count."""
     samples = {}
     order = []
     with tarfile.open(path) as tar:
@@ -59,7 +57,6 @@ def check_shard(path, errors):
                 samples[key] = {}
                 order.append(key)
             samples[key][suffix] = tar.extractfile(member).read()
-    views = {}
     for key in order:
         members = samples[key]
         log_id, _, rest = key.partition("/")
@@ -67,7 +64,7 @@ def check_shard(path, errors):
         view = "bev"
         if variant.startswith("ego__"):
             view, variant = "egoview", variant[len("ego__"):]
-        views[view] = views.get(view, 0) + 1
+        view_totals[view] = view_totals.get(view, 0) + 1
         if set(members) != EXPECTED_SUFFIXES[view]:
             errors.append(f"{path}: {view} sample {key} has members {sorted(members)}")
             continue
@@ -86,8 +83,6 @@ def check_shard(path, errors):
             errors.append(f"{path}: sample {key}: a .png member is not a PNG")
         if not all(members[m].startswith(b"\xff\xd8") for m in jpegs):
             errors.append(f"{path}: sample {key}: a .jpg member is not a JPEG")
-    for view, n in views.items():
-        VIEW_TOTALS[view] = VIEW_TOTALS.get(view, 0) + n
     return len(order)
 
 
@@ -105,6 +100,7 @@ def main(argv):
         if name.endswith(".tar") and name not in listed:
             errors.append(f"{shard_dir}/{name} is not in the manifest")
     total = 0
+    view_totals = {}  # view -> samples seen in all shards
     for shard in manifest["shards"]:
         path = os.path.join(shard_dir, shard["name"])
         if not os.path.exists(path):
@@ -114,19 +110,19 @@ def main(argv):
             errors.append(f"{path}: {os.path.getsize(path)} bytes, manifest says {shard['bytes']}")
         if sha256_of(path) != shard["sha256"]:
             errors.append(f"{path}: sha256 differs from the manifest")
-        n = check_shard(path, errors)
+        n = check_shard(path, errors, view_totals)
         if n != shard["samples"]:
             errors.append(f"{path}: {n} samples, manifest says {shard['samples']}")
         total += n
     if total != manifest["counts"]["samples"]:
         errors.append(f"{total} samples in the shards, manifest counts {manifest['counts']['samples']}")
     for view, counts in manifest["counts"]["views"].items():
-        if VIEW_TOTALS.get(view, 0) != counts["samples"]:
-            errors.append(f"{VIEW_TOTALS.get(view, 0)} {view} samples in the shards, manifest counts {counts['samples']}")
+        if view_totals.get(view, 0) != counts["samples"]:
+            errors.append(f"{view_totals.get(view, 0)} {view} samples in the shards, manifest counts {counts['samples']}")
     for e in errors:
         print("ERROR:", e)
     if not quiet:
-        per_view = ", ".join(f"{v} {n}" for v, n in sorted(VIEW_TOTALS.items()))
+        per_view = ", ".join(f"{v} {n}" for v, n in sorted(view_totals.items()))
         print(f"{len(manifest['shards'])} shard(s), {total} samples ({per_view}), {len(errors)} error(s)")
     return 0 if not errors else 1
 

@@ -1,7 +1,6 @@
 # One GoogleTest executable per wing: tests/unit/<wing>/*_test.cpp -> tbv_<wing>_tests.
 # Tests find the shared sample data through TBV_SAMPLE_DATA (default: ../shared/data beside
 # the project root) and skip with a message when it is absent.
-get_filename_component(TBV_DEFAULT_SAMPLE_DATA ${PROJECT_SOURCE_DIR}/../shared/data ABSOLUTE)
 add_library(tbv_test_support STATIC support/test_support.cpp)
 target_include_directories(tbv_test_support PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/support)
 target_link_libraries(tbv_test_support PUBLIC tbv_core GTest::gtest)

@@ -141,11 +141,7 @@ cv::Mat ego_frame_row(const fs::path& out_root, const FrameRef& ref, int tile_px
   const cv::Mat positive = image::read_image(dir / (ts + ".ego_map.png"));
   cv::Mat sensor = tile_from(camera_image, size);
   cv::Mat map = tile_from(positive, size);
-  cv::Mat blend;
-  cv::addWeighted(sensor, 0.5, map, 0.5, 0.0, blend);
-  cv::Mat gray;
-  cv::cvtColor(map, gray, cv::COLOR_RGB2GRAY);
-  sensor.copyTo(blend, gray == 0);  // the image where the map draws nothing
+  cv::Mat blend = image::blend_map_over_image(sensor, map);
   caption(sensor, "front camera " + ts);
   caption(map, "ego map (no_change)");
   caption(blend, "blend");

@@ -170,58 +170,69 @@ void add_sample(LogSamples& result, const FrameContext& f, ChangeType variant, c
   result.samples.push_back(std::move(sample));
 }
 
-/// The BEV samples of a frame: the orthoimage with the positive raster and each ok negative.
-void add_bev_samples(LogSamples& result, const FrameContext& f, const std::map<std::int64_t, json>& labels,
-                     const ShardOptions& options) {
-  const fs::path& out = f.log.out_dir;
+/// Where one view keeps a frame's files, and what its samples carry.
+struct ViewFiles {
+  std::string view;                    // "bev" / "egoview"
+  std::string key_infix;               // between the timestamp and the variant in a sample key
+  std::vector<Member> shared;          // the frame's image members, in every sample of the view
+  fs::path positive_map;               // the no_change map
+  fs::path negative_dir;               // <ts>.<variant>.json sidecars and their map files
+  std::string map_suffix;              // member suffix and file suffix of a map
+  json::json_pointer sidecar_status;   // where a negative's sidecar says "ok"
+  json extra = json::object();         // more keys for every sample's JSON
+};
+
+/// The samples of a frame in one view: the positive map with the real-change label, and each
+/// negative whose sidecar says ok.
+void add_view_samples(LogSamples& result, const FrameContext& f, const ViewFiles& v,
+                      const std::map<std::int64_t, json>& labels, const ShardOptions& options) {
   const std::string ts = std::to_string(f.frame.timestamp_ns);
-  const Member sensor = member(".sensor.jpg", out / "ortho" / (ts + ".sensor.jpg"));
-  const Member valid = member(".valid.png", out / "ortho" / (ts + ".valid.png"));
-  ++result.yields["bev"].frames;
+  ++result.yields[v.view].frames;
   for (ChangeType variant : kAllVariants) {
     const std::string name(to_string(variant));
-    json sample_json = base_sample_json(f, variant, "bev");
-    fs::path map_png;
+    json sample_json = base_sample_json(f, variant, v.view);
+    sample_json.update(v.extra);
+    fs::path map_file = v.positive_map;
     if (variant == ChangeType::NoChange) {
-      map_png = out / "rasterize" / (ts + ".map.png");
       attach_label(sample_json, labels, f.frame.timestamp_ns);
     } else {
-      const auto sidecar = read_json_if_exists(out / "perturb" / (ts + "." + name + ".json"));
-      if (!sidecar || sidecar->value("status", "") != "ok") continue;
-      map_png = out / "perturb" / (ts + "." + name + ".map.png");
+      const auto sidecar = read_json_if_exists(v.negative_dir / (ts + "." + name + ".json"));
+      if (!sidecar || sidecar->value(v.sidecar_status, std::string()) != "ok") continue;
+      map_file = v.negative_dir / (ts + "." + name + v.map_suffix);
       sample_json["sidecar"] = *sidecar;
     }
-    add_sample(result, f, variant, "__" + name, {sensor, valid, member(".map.png", map_png)}, std::move(sample_json),
-               options);
+    std::vector<Member> members = v.shared;
+    members.push_back(member(v.map_suffix, map_file));
+    add_sample(result, f, variant, v.key_infix + name, std::move(members), std::move(sample_json), options);
   }
 }
 
-/// The ego-view samples of a frame the egoview stage rendered: the camera image with the
-/// positive ego map and each negative that passed the ego-view gate.
-void add_ego_samples(LogSamples& result, const FrameContext& f, const json& ego_frame,
-                     const std::map<std::int64_t, json>& labels, const ShardOptions& options) {
-  if (ego_frame.value("status", "") != "ok") return;
+/// BEV: the orthoimage and its valid mask with the rasterized map and the perturb negatives.
+ViewFiles bev_files(const FrameContext& f) {
+  const fs::path& out = f.log.out_dir;
+  const std::string ts = std::to_string(f.frame.timestamp_ns);
+  return {"bev",
+          "__",
+          {member(".sensor.jpg", out / "ortho" / (ts + ".sensor.jpg")),
+           member(".valid.png", out / "ortho" / (ts + ".valid.png"))},
+          out / "rasterize" / (ts + ".map.png"),
+          out / "perturb",
+          ".map.png",
+          json::json_pointer("/status")};
+}
+
+/// Ego-view: the camera image with the ego maps; negatives passed the ego-view gate.
+ViewFiles ego_files(const FrameContext& f, const json& ego_frame) {
   const fs::path dir = f.log.out_dir / "egoview";
   const std::string ts = std::to_string(f.frame.timestamp_ns);
-  const Member sensor = member(".ego_sensor.jpg", dir / (ts + ".ego_sensor.jpg"));
-  ++result.yields["egoview"].frames;
-  for (ChangeType variant : kAllVariants) {
-    const std::string name(to_string(variant));
-    json sample_json = base_sample_json(f, variant, "egoview");
-    sample_json["camera_timestamp_ns"] = ego_frame.at("camera_timestamp_ns");
-    fs::path map_png;
-    if (variant == ChangeType::NoChange) {
-      map_png = dir / (ts + ".ego_map.png");
-      attach_label(sample_json, labels, f.frame.timestamp_ns);
-    } else {
-      const auto sidecar = read_json_if_exists(dir / (ts + "." + name + ".json"));
-      if (!sidecar || sidecar->value("/egoview/status"_json_pointer, std::string()) != "ok") continue;
-      map_png = dir / (ts + "." + name + ".ego_map.png");
-      sample_json["sidecar"] = *sidecar;
-    }
-    add_sample(result, f, variant, "__ego__" + name, {sensor, member(".ego_map.png", map_png)},
-               std::move(sample_json), options);
-  }
+  return {"egoview",
+          "__ego__",
+          {member(".ego_sensor.jpg", dir / (ts + ".ego_sensor.jpg"))},
+          dir / (ts + ".ego_map.png"),
+          dir,
+          ".ego_map.png",
+          json::json_pointer("/egoview/status"),
+          {{"camera_timestamp_ns", ego_frame.at("camera_timestamp_ns")}}};
 }
 
 /// egoview/frames.json by frame timestamp.
@@ -249,12 +260,14 @@ LogSamples collect_log_samples(const CorpusLog& log, const ShardOptions& options
   for (const ShardFrame& frame : shard.frames) {
     ++result.frames;
     const FrameContext f{log, frame, eval_split};
-    if (bev) add_bev_samples(result, f, bev_labels, options);
+    if (bev) add_view_samples(result, f, bev_files(f), bev_labels, options);
     if (ego) {
       const auto it = ego_frames.find(frame.timestamp_ns);
       TBV_CHECK(it != ego_frames.end(), (log.out_dir / "egoview" / "frames.json").string(),
                 "frame {} is missing", frame.timestamp_ns);
-      add_ego_samples(result, f, it->second, ego_labels, options);
+      // A frame the egoview stage did not render (its status is not ok) has no ego-view samples.
+      if (it->second.value("status", "") == "ok")
+        add_view_samples(result, f, ego_files(f, it->second), ego_labels, options);
     }
   }
   return result;

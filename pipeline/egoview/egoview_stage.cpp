@@ -74,21 +74,15 @@ json labels_entry(const AnnotatedLog* log, const IngestShard& shard, const Shard
           {"class_name", std::string(map_change_class_name(verdict.map_class))}};
 }
 
-/// preview/<ts>.jpg at half size: camera image | map | blend. The blend keeps the image where
-/// the map draws nothing, so unmapped road stays readable. JPEG, because a preview is for eyes
-/// (a third of the PNG's size).
+/// preview/<ts>.jpg at half size: camera image | map | blend (image::blend_map_over_image).
+/// JPEG, because a preview is for eyes (a third of the PNG's size).
 void write_preview(const fs::path& staging_dir, std::int64_t ts, const std::string& jpeg, const cv::Mat& map,
                    const std::string& where) {
   const cv::Mat image = image::decode_jpeg(jpeg, where, 2);
   cv::Mat small_map;
   cv::resize(map, small_map, image.size(), 0, 0, cv::INTER_AREA);
-  cv::Mat blend;
-  cv::addWeighted(image, 0.5, small_map, 0.5, 0.0, blend);
-  cv::Mat drawn;
-  cv::cvtColor(small_map, drawn, cv::COLOR_RGB2GRAY);
-  image.copyTo(blend, drawn == 0);
   cv::Mat strip;
-  cv::hconcat(std::vector<cv::Mat>{image, small_map, blend}, strip);
+  cv::hconcat(std::vector<cv::Mat>{image, small_map, image::blend_map_over_image(image, small_map)}, strip);
   image::write_jpeg(staging_dir / "preview" / fmt::format("{}.jpg", ts), strip, 90);
 }
 

@@ -194,4 +194,12 @@ cv::Mat read_image(const std::filesystem::path& path) {
   fail(path.string(), "unsupported image extension '{}' (expected .png, .jpg or .jpeg)", ext);
 }
 
+cv::Mat blend_map_over_image(const cv::Mat& image, const cv::Mat& map) {
+  cv::Mat blend, drawn;
+  cv::addWeighted(image, 0.5, map, 0.5, 0.0, blend);
+  cv::cvtColor(map, drawn, cv::COLOR_RGB2GRAY);
+  image.copyTo(blend, drawn == 0);
+  return blend;
+}
+
 }  // namespace tbv::image

@@ -28,4 +28,8 @@ void write_png(const std::filesystem::path& path, const cv::Mat& image, int comp
 /// Reads PNG or JPEG by extension; RGB(A).
 cv::Mat read_image(const std::filesystem::path& path);
 
+/// A preview of a map drawn over a camera image (both RGB, same size): their 50 % blend, and the
+/// image alone where the map draws nothing (black), so unmapped road stays readable.
+cv::Mat blend_map_over_image(const cv::Mat& image, const cv::Mat& map);
+
 }  // namespace tbv::image

@@ -10,24 +10,7 @@
 #include <emmintrin.h>
 #endif
 
-#include "core/hash.h"
-
 namespace tbv::sim {
-
-namespace {
-
-constexpr int kTile = 16;
-
-std::uint64_t mix(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
-
-
-
-}  // namespace
 
 std::vector<cv::Point> ego_body_polygon(const SimCamera& cam) {
   // TbV mask polygons (tbv-method.md §4.4): front centre at 1550x2048, the rear two drawn at
@@ -53,6 +36,7 @@ std::vector<cv::Point> ego_body_polygon(const SimCamera& cam) {
 
 namespace {
 
+constexpr int kTile = 16;   // pixels per side of a TBB work item
 constexpr int kLanes = 16;  // one Embree packet: 4x4 pixels, lane i = pixel (i % 4, i / 4)
 
 /// Square roots of 16 non-negative floats. std::sqrt keeps errno semantics, which stops the
@@ -99,7 +83,7 @@ struct NoiseTable {
     for (std::size_t k = 0; k < kNoiseEntries; ++k) {
       // One 64-bit hash holds 3 channels x 3 seven-bit uniforms (channel c in bits 21c ..
       // 21c + 20); the three fields of all channels are summed at once, each sum (< 512) in its slot.
-      const std::uint64_t h = mix(0x5E4501A7E5u ^ k);
+      const std::uint64_t h = mix64(0x5E4501A7E5u ^ k);
       const std::uint64_t sums = (h & kFields) + ((h >> 7) & kFields) + ((h >> 14) & kFields);
       for (int ch = 0; ch < 3; ++ch)
         channel[ch][k] = static_cast<std::int16_t>(2 * static_cast<int>((sums >> (21 * ch)) & 511) - 381);
@@ -154,7 +138,6 @@ Frame make_frame(const SimCamera& cam, const SE3& city_SE3_ego, const CameraRend
     cv::polylines(f.body, polys, true, cv::Scalar(255), 1, cv::LINE_8);  // outline included, like PIL
     f.body_px = f.body.data;
   }
-
   const SE3 city_SE3_cam = city_SE3_ego * cam.ego_SE3_cam;
   const Eigen::Matrix3d R = city_SE3_cam.rotation();
   f.origin = city_SE3_cam.translation();
@@ -164,7 +147,7 @@ Frame make_frame(const SimCamera& cam, const SE3& city_SE3_ego, const CameraRend
     f.r1[k] = static_cast<float>(R(k, 1));
     f.r2[k] = static_cast<float>(R(k, 2));
     f.sun[k] = static_cast<float>(sun[k]);
-    f.gain[k] = static_cast<float>(1.0 + o.gain_jitter * (static_cast<double>(mix(seed + 17 + k) % 20001) / 10000.0 - 1.0));
+    f.gain[k] = static_cast<float>(1.0 + o.gain_jitter * (static_cast<double>(mix64(seed + 17 + k) % 20001) / 10000.0 - 1.0));
   }
   f.a_col.resize(static_cast<std::size_t>(cam.width));
   f.b_row.resize(static_cast<std::size_t>(cam.height));
@@ -178,7 +161,7 @@ Frame make_frame(const SimCamera& cam, const SE3& city_SE3_ego, const CameraRend
     f.haze[static_cast<std::size_t>(k)] = static_cast<float>(-std::expm1(-o.max_range_m * k / kHazeSteps / o.haze_distance_m));
   f.haze_index_scale = static_cast<float>(kHazeSteps / o.max_range_m);
   f.noise = &noise_table();
-  f.noise_offset = static_cast<std::size_t>(mix(seed));
+  f.noise_offset = static_cast<std::size_t>(mix64(seed));
   return f;
 }
 
@@ -249,8 +232,8 @@ void apply_haze(const Frame& f, const CameraRenderOptions& o, Packet& p) {
   alignas(64) float w[kLanes];
   const float scale = f.haze_index_scale;
   for (int i = 0; i < kLanes; ++i) {
-    const auto k = static_cast<std::size_t>(std::min(p.hits.t[i], f.max_range) * scale + 0.5f);
-    w[i] = p.hits.hit[i] ? f.haze[k] : 0.0f;
+    const int k = static_cast<int>(std::min(p.hits.t[i], f.max_range) * scale + 0.5f);  // t >= 0
+    w[i] = p.hits.hit[i] ? f.haze[static_cast<std::size_t>(k)] : 0.0f;
   }
   for (int ch = 0; ch < 3; ++ch) {
     const float horizon = o.sky_horizon[ch];

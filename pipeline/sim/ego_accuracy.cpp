@@ -353,6 +353,7 @@ MarkingCounts measure_markings(const cv::Mat& ego, const TruthCamera& cam, const
 struct OcclusionCounts {
   long occluded = 0;  // truth: a parked car hides a solid line / crosswalk within range
   long drawn = 0;     // ... and the rendering draws a marking there anyway
+  void add(const OcclusionCounts& o) { occluded += o.occluded, drawn += o.drawn; }
 };
 
 /// The image rectangle covering a box's projection (empty when behind the camera).
@@ -403,7 +404,7 @@ OcclusionCounts measure_occlusion(const cv::Mat& ego, const cv::Mat& unoccluded,
     }
   });
   OcclusionCounts total;
-  for (const OcclusionCounts& c : rows) total.occluded += c.occluded, total.drawn += c.drawn;
+  for (const OcclusionCounts& c : rows) total.add(c);
   return total;
 }
 
@@ -499,9 +500,8 @@ json marking_json(const MarkingCounts& m, const OcclusionCounts& occ) {
           {"occluded_marking_drawn", ratio(occ.drawn, occ.occluded)}};
 }
 
-double median(std::vector<double> v) {
-  if (v.empty()) return 0.0;
-  std::sort(v.begin(), v.end());
+/// Median of a sorted, non-empty vector.
+double median_of_sorted(const std::vector<double>& v) {
   const std::size_t m = v.size() / 2;
   return v.size() % 2 ? v[m] : 0.5 * (v[m - 1] + v[m]);
 }
@@ -563,18 +563,16 @@ json measure_ego_accuracy(const fs::path& out_root, const fs::path& truth_dir, c
                  fj["marking_on_paint"].get<double>(), m.rendered, occ.occluded, occ.drawn);
     out["frames"].push_back(std::move(fj));
     all.add(m);
-    all_occ.occluded += occ.occluded, all_occ.drawn += occ.drawn;
+    all_occ.add(occ);
   }
   json mean = marking_json(all, all_occ);
   mean["frames"] = out["frames"].size();
   mean["corners_measured"] = offsets.size();
   mean["corner_status"] = statuses;
-  mean["corner_offset_px"] = offsets.empty() ? json(nullptr) : json(median(offsets));
-  mean["corner_offset_p90_px"] = offsets.empty() ? json(nullptr) : json([&] {
-    std::vector<double> v = offsets;
-    std::sort(v.begin(), v.end());
-    return v[std::min(v.size() - 1, v.size() * 9 / 10)];
-  }());
+  std::sort(offsets.begin(), offsets.end());
+  mean["corner_offset_px"] = offsets.empty() ? json(nullptr) : json(median_of_sorted(offsets));
+  mean["corner_offset_p90_px"] =
+      offsets.empty() ? json(nullptr) : json(offsets[std::min(offsets.size() - 1, offsets.size() * 9 / 10)]);
   out["mean"] = std::move(mean);
   return out;
 }

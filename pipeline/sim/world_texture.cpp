@@ -43,15 +43,8 @@ double segment_distance(const Vec2& q, const Vec2& a, const Vec2& b, double* t_o
   return (a + ab * t - q).norm();
 }
 
-std::uint64_t splitmix(std::uint64_t x) {
-  x += 0x9E3779B97F4A7C15ull;
-  x = (x ^ (x >> 30)) * 0xBF58476D1CE4E5B9ull;
-  x = (x ^ (x >> 27)) * 0x94D049BB133111EBull;
-  return x ^ (x >> 31);
-}
-
 double lattice(std::int64_t ix, std::int64_t iy, std::uint64_t seed) {
-  const std::uint64_t h = splitmix(seed ^ splitmix(static_cast<std::uint64_t>(ix) * 0x9E3779B97F4A7C15ull ^
+  const std::uint64_t h = mix64(seed ^ mix64(static_cast<std::uint64_t>(ix) * 0x9E3779B97F4A7C15ull ^
                                                    static_cast<std::uint64_t>(iy)));
   return static_cast<double>(h >> 11) / static_cast<double>(1ull << 53) * 2.0 - 1.0;
 }

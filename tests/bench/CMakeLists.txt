@@ -11,7 +11,8 @@ foreach(src IN LISTS bench_sources)
   string(REGEX REPLACE "_bench$" "" name ${name})
   add_executable(tbv_bench_${name} ${src})
   target_link_libraries(tbv_bench_${name} PRIVATE ${tbv_all_wings} benchmark::benchmark_main)
-  target_compile_definitions(tbv_bench_${name} PRIVATE TBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}")
-  target_include_directories(tbv_bench_${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)  # header-only scenes
+  target_compile_definitions(tbv_bench_${name} PRIVATE TBV_SOURCE_DIR="${PROJECT_SOURCE_DIR}"
+                                                      TBV_DEFAULT_SAMPLE_DATA="${TBV_DEFAULT_SAMPLE_DATA}")
+  target_include_directories(tbv_bench_${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)  # header-only helpers
   tbv_target_defaults(tbv_bench_${name})
 endforeach()

@@ -4,7 +4,6 @@
 // Skipped when the sample data is absent.
 #include <benchmark/benchmark.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <memory>
 
@@ -25,12 +24,10 @@ struct BenchScene {
 /// The scene, loaded once; null when the sample data is absent.
 const BenchScene* bench_scene() {
   static const std::unique_ptr<BenchScene> scene = []() -> std::unique_ptr<BenchScene> {
-    const char* env = std::getenv("TBV_SAMPLE_DATA");
-    const std::filesystem::path data =
-        env != nullptr ? std::filesystem::path(env) : std::filesystem::path(TBV_SOURCE_DIR) / ".." / "shared" / "data";
-    if (!std::filesystem::is_directory(data / "av2_sensor" / testing::kRealEgoLogId)) return nullptr;
+    const auto data = testing::find_sample_data(TBV_DEFAULT_SAMPLE_DATA);
+    if (!data || !std::filesystem::is_directory(*data / "av2_sensor" / testing::kSampleLogId)) return nullptr;
     auto s = std::make_unique<BenchScene>();
-    s->real = testing::load_real_ego_scene(data);
+    s->real = testing::load_real_ego_scene(*data);
     s->local = LocalMap::build(s->real.map, s->real.city_SE3_ego.translation().head<2>());
     return s;
   }();

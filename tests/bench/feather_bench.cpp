@@ -2,22 +2,22 @@
 // it back. Skips when the shared sample data is absent.
 #include <benchmark/benchmark.h>
 
-#include <cstdlib>
 #include <filesystem>
 #include <optional>
 
 #include "core/files.h"
 #include "formats/feather.h"
+#include "sample_data.h"
 
 namespace {
 
 namespace fs = std::filesystem;
 
 std::optional<fs::path> lidar_sweep() {
-  fs::path root = fs::path(TBV_SOURCE_DIR) / ".." / "shared" / "data";
-  if (const char* env = std::getenv("TBV_SAMPLE_DATA"); env && *env) root = env;
+  const auto root = tbv::testing::find_sample_data(TBV_DEFAULT_SAMPLE_DATA);
+  if (!root) return std::nullopt;
   const fs::path sweep =
-      root / "av2_sensor/7fab2350-7eaf-3b7e-a39d-6937a4c1bede/sensors/lidar/315966265259836000.feather";
+      *root / "av2_sensor" / tbv::testing::kSampleLogId / "sensors/lidar/315966265259836000.feather";
   if (!fs::is_regular_file(sweep)) return std::nullopt;
   return sweep;
 }

@@ -5,13 +5,13 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include <cmath>
-#include <cstdlib>
 #include <filesystem>
 #include <optional>
 
 #include "formats/image_io.h"
 #include "map/local_map.h"
 #include "render/map_rasterizer.h"
+#include "sample_data.h"
 
 namespace tbv {
 namespace {
@@ -19,10 +19,9 @@ namespace {
 const Eigen::Vector2d kFirstPose(5172.668216028519, 2419.102799750701);
 
 std::optional<std::filesystem::path> real_map_file() {
-  const char* env = std::getenv("TBV_SAMPLE_DATA");
-  const std::filesystem::path data =
-      env != nullptr ? std::filesystem::path(env) : std::filesystem::path(TBV_SOURCE_DIR) / ".." / "shared" / "data";
-  const auto dir = data / "av2_sensor" / "7fab2350-7eaf-3b7e-a39d-6937a4c1bede" / "map";
+  const auto data = testing::find_sample_data(TBV_DEFAULT_SAMPLE_DATA);
+  if (!data) return std::nullopt;
+  const auto dir = *data / "av2_sensor" / testing::kSampleLogId / "map";
   if (!std::filesystem::is_directory(dir)) return std::nullopt;
   for (const auto& entry : std::filesystem::directory_iterator(dir))
     if (entry.path().filename().string().rfind("log_map_archive_", 0) == 0) return entry.path();

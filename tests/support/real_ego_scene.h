@@ -11,10 +11,10 @@
 #include "log/calibration.h"
 #include "map/ground_raster.h"
 #include "map/vector_map.h"
+#include "sample_data.h"
 
 namespace tbv::testing {
 
-inline constexpr const char* kRealEgoLogId = "7fab2350-7eaf-3b7e-a39d-6937a4c1bede";
 inline constexpr std::int64_t kRealEgoSweepTs = 315966265259836000;
 
 struct RealEgoScene {
@@ -28,8 +28,8 @@ struct RealEgoScene {
 
 /// Loads the scene from `data_dir` (the shared sample data root).
 inline RealEgoScene load_real_ego_scene(const std::filesystem::path& data_dir) {
-  const auto log = data_dir / "av2_sensor" / kRealEgoLogId;
-  const std::string id = kRealEgoLogId;
+  const auto log = data_dir / "av2_sensor" / kSampleLogId;
+  const std::string id = kSampleLogId;
   RealEgoScene s;
   s.map = VectorMap::load_file(log / "map" / ("log_map_archive_" + id + "____PIT_city_47896.json"));
   s.ground = GroundRaster::load(log / "map" / (id + "_ground_height_surface____PIT.npy"),

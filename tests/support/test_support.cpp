@@ -13,13 +13,7 @@
 
 namespace tbv::testing {
 
-std::optional<fs::path> sample_data() {
-  fs::path root = TBV_DEFAULT_SAMPLE_DATA;
-  if (const char* env = std::getenv("TBV_SAMPLE_DATA"); env && *env) root = env;
-  std::error_code ec;
-  if (!fs::is_directory(root, ec)) return std::nullopt;
-  return root;
-}
+std::optional<fs::path> sample_data() { return find_sample_data(TBV_DEFAULT_SAMPLE_DATA); }
 
 fs::path source_dir() { return TBV_SOURCE_DIR; }
 fs::path binary_dir() { return TBV_BINARY_DIR; }

@@ -7,15 +7,14 @@
 #include <string>
 #include <vector>
 
+#include "sample_data.h"
+
 namespace tbv::testing {
 
 namespace fs = std::filesystem;
 
-/// The shared sample data folder: $TBV_SAMPLE_DATA, else ../shared/data beside the project.
-/// Empty when it does not exist.
+/// find_sample_data(TBV_DEFAULT_SAMPLE_DATA) (sample_data.h).
 std::optional<fs::path> sample_data();
-/// The real AV2 sample log used by many tests (av2_sensor/7fab2350-...).
-inline constexpr const char* kSampleLogId = "7fab2350-7eaf-3b7e-a39d-6937a4c1bede";
 
 /// The project source root and the CMake build root (for configs/ and bin/).
 fs::path source_dir();

@@ -21,13 +21,9 @@
 namespace tbv {
 namespace {
 
-using RealScene = testing::RealEgoScene;
-
-RealScene load_scene(const std::filesystem::path& data) { return testing::load_real_ego_scene(data); }
-
 TEST(RealLogEgoView, OcclusionOnlyRemovesPixelsAndTheRoadIsDrawn) {
   TBV_REQUIRE_SAMPLE_DATA(data);
-  const RealScene s = load_scene(data);
+  const testing::RealEgoScene s = testing::load_real_ego_scene(data);
   ASSERT_EQ(s.camera.width(), 1550);
   ASSERT_EQ(s.camera.height(), 2048);
   EXPECT_GT(s.depth.projected_points(), 10000);

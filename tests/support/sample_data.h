@@ -1,0 +1,24 @@
+#pragma once
+// The shared sample data and the real AV2 log most tests use. Header-only, so the benchmarks
+// (which do not link GoogleTest) find the data the same way as the tests.
+#include <cstdlib>
+#include <filesystem>
+#include <optional>
+#include <system_error>
+
+namespace tbv::testing {
+
+/// The real AV2 sample log used by many tests and benchmarks (av2_sensor/7fab2350-...).
+inline constexpr const char* kSampleLogId = "7fab2350-7eaf-3b7e-a39d-6937a4c1bede";
+
+/// The shared sample data folder: $TBV_SAMPLE_DATA when set, else `default_root` (the build's
+/// TBV_DEFAULT_SAMPLE_DATA, ../shared/data beside the project). Empty when it does not exist.
+inline std::optional<std::filesystem::path> find_sample_data(const std::filesystem::path& default_root) {
+  std::filesystem::path root = default_root;
+  if (const char* env = std::getenv("TBV_SAMPLE_DATA"); env && *env) root = env;
+  std::error_code ec;
+  if (!std::filesystem::is_directory(root, ec)) return std::nullopt;
+  return root;
+}
+
+}  // namespace tbv::testing
