@@ -5,8 +5,8 @@
 // colour from the world texture (ground) or the box colour, a sky gradient where nothing is hit,
 // then the ego-vehicle body polygon (TbV mask polygons) painted over, per-camera gain / white
 // balance and seeded sensor noise. The ground colour comes either from the analytic texture or
-// from a TextureCache (pre-filtered, mip-mapped; see texture_cache.h). 4x4 pixel packets
-// (rtcIntersect16, coherent) in 16x16 tiles, TBB over tiles; each packet is aimed, lit, hazed,
+// from a TextureCache (pre-filtered, mip-mapped; see texture_cache.h). Packets of 16 pixels of
+// one row (rtcIntersect16, coherent) in 16x16 tiles, TBB over tiles; each packet is aimed, lit, hazed,
 // noised and quantised in structure-of-arrays passes over its 16 lanes (SSE2 where libm would
 // block vectorisation). The result does not depend on the thread count.
 #include <opencv2/core.hpp>

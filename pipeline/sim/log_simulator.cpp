@@ -563,6 +563,7 @@ SimResult simulate_log(const SimOptions& o) {
     });
     result.lidar_sweeps = sched.lidar.size();
   }
+  result.slipped_rays_recast = scene.slipped_rays_recast();
 
   // Truth folder.
   json truth;

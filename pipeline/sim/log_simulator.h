@@ -72,6 +72,7 @@ struct SimResult {
   double camera_ms_per_image = 0;  // wall time of render + encode + write, averaged
   std::size_t texture_cache_peak_bytes = 0;  // largest camera texture cache held
   std::size_t texture_cache_tiles_filled = 0;
+  std::uint64_t slipped_rays_recast = 0;  // camera + LiDAR rays re-cast after slipping through the ground
 };
 
 /// "TbV-shaped" id: 32 characters of [0-9A-Za-z] from stable_hash64(seed, mode), then

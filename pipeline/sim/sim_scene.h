@@ -3,10 +3,21 @@
 // cell, cells with a NaN corner dropped) plus the box obstacles. Geometry is stored relative to
 // a local origin near the scene centre so float32 keeps sub-0.1 mm precision at city
 // coordinates in the thousands.
+//
+// Embree's triangle test is not watertight: a ray through (within float rounding of) a vertex
+// or an edge shared by several triangles can miss all of them and go on under the ground,
+// where it meets nothing (a sky-coloured pixel on the road) or the underside of a slope ahead.
+// The ground is closed wherever its cells are complete, so such a slip is recognisable: a ray
+// that misses although it ends under the surface of a complete cell, or that hits the ground
+// from below. Every cast re-casts such a ray along a direction turned by 2e-5 rad sideways (off
+// the vertex by far more than the rounding, by well under a pixel: 0.9 mm at 45 m) and keeps
+// that hit when it is a proper one.
 #include <embree3/rtcore.h>
 
 #include <Eigen/Core>
 
+#include <atomic>
+#include <cstdint>
 #include <vector>
 
 #include "sim/ground_surface.h"
@@ -32,7 +43,7 @@ class SimScene {
   /// One ray from a city-frame origin along a unit direction, hits within (t_near, t_far].
   RayHit cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& unit_dir, double t_far,
               double t_near = 0.0) const;
-  /// A coherent packet of up to 16 rays sharing one origin (camera pixels of a 4x4 tile).
+  /// A coherent packet of up to 16 rays sharing one origin (camera pixels, e.g. 16 of one image row).
   /// `valid[i]` false skips ray i.
   void cast16(const Eigen::Vector3d& origin, const Eigen::Vector3d* unit_dirs, const bool* valid,
               double t_far, RayHit* hits) const;
@@ -57,10 +68,23 @@ class SimScene {
   const std::vector<SimBox>& boxes() const { return boxes_; }
   const Eigen::Vector3d& local_origin() const { return origin_; }
   std::size_t ground_triangles() const { return ground_triangles_; }
+  /// Rays re-cast so far because they slipped through the ground (see the file comment).
+  std::uint64_t slipped_rays_recast() const { return recast_.load(std::memory_order_relaxed); }
 
  private:
   RayHit make_hit(bool hit, float t, float ngx, float ngy, float ngz, unsigned geom, unsigned prim,
                   const Eigen::Vector3d& origin, const Eigen::Vector3d& dir) const;
+  /// True when a ray from local origin `o` along unit `d`, cast up to `t_end`, that found (`hit`,
+  /// geometry `geom`, normal `ng`) must have slipped through the ground (see the file comment).
+  bool slipped(const float* o, const float* d, bool hit, unsigned geom, const float* ng, float t_end) const;
+  /// Height of the triangulated ground in cell (r, c) at fractions (fx, fy) of the cell, local.
+  double ground_height(std::size_t r, std::size_t c, double fx, double fy) const;
+  /// Re-casts a slipped ray along the nudged direction; true (and `rh` replaced) when that finds
+  /// a proper hit.
+  bool recast_nudged(RTCRayHit& rh, float t_near, float t_far) const;
+  /// The packet version: re-casts the active lanes of `rh` (after rtcIntersect16) that slipped;
+  /// `t_far[i]` is lane i's far limit as it was cast.
+  void repair_slips(RTCRayHit16& rh, const int* mask, const float* t_far) const;
   RTCDevice device_ = nullptr;
   RTCScene scene_ = nullptr;
   unsigned ground_geom_ = RTC_INVALID_GEOMETRY_ID;
@@ -68,7 +92,14 @@ class SimScene {
   std::vector<SimBox> boxes_;
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
   float z_min_ = 0, z_max_ = 0;  // vertical extent of all vertices, relative to origin_
+  // Which ground cells are triangulated (row-major, rows-1 x cols-1), the vertex heights and the
+  // grid's first vertex relative to origin_: what tells a slipped ray from a true miss.
+  std::vector<std::uint8_t> complete_cell_;
+  std::vector<float> vertex_z_;  // grid vertex heights, row-major, local (0 where NaN)
+  std::size_t cell_rows_ = 0, cell_cols_ = 0;
+  double grid_x0_ = 0, grid_y0_ = 0, grid_res_ = 1;
   std::size_t ground_triangles_ = 0;
+  mutable std::atomic<std::uint64_t> recast_{0};  // rare: one increment per slipped ray
 };
 
 }  // namespace tbv::sim

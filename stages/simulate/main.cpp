@@ -52,8 +52,9 @@ int main(int argc, char** argv) {
     if (threads > 0)
       limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
     const auto result = tbv::sim::simulate_log(o);
-    spdlog::info("{}: {} camera images ({:.1f} ms each), {} LiDAR sweeps", result.log_id, result.camera_images,
-                 result.camera_ms_per_image, result.lidar_sweeps);
+    spdlog::info("{}: {} camera images ({:.1f} ms each), {} LiDAR sweeps, {} rays re-cast after slipping through the ground",
+                 result.log_id, result.camera_images, result.camera_ms_per_image, result.lidar_sweeps,
+                 result.slipped_rays_recast);
     std::cout << result.log_id << std::endl;
     return 0;
   } catch (const tbv::Error& e) {

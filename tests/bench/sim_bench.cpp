@@ -113,7 +113,7 @@ void render_analytic(benchmark::State& state, const char* camera) {
   state.counters["cpu_ms_per_image"] = total_cpu / static_cast<double>(state.iterations());
 }
 
-/// Ray casting alone: SimScene::cast16 over every pixel of the 7 ring cameras (4x4 packets,
+/// Ray casting alone: SimScene::cast16 over every pixel of the 7 ring cameras (16x1 packets as the renderer,
 /// one thread), rays aimed outside the timing. The Embree share of a camera image. Counter:
 /// CPU ns per pixel (sky packets included: they cost almost nothing).
 void BM_RingCastOnly(benchmark::State& state) {
@@ -137,11 +137,11 @@ void BM_RingCastOnly(benchmark::State& state) {
       const Eigen::Matrix3d R = city_SE3_cam.rotation();
       origins[c] = city_SE3_cam.translation();
       packets[c].clear();
-      for (int py = 0; py < cam.height; py += 4)
-        for (int px = 0; px < cam.width; px += 4) {
+      for (int py = 0; py < cam.height; ++py)
+        for (int px = 0; px < cam.width; px += 16) {
           Packet& p = packets[c].emplace_back();
           for (int i = 0; i < 16; ++i) {
-            const int u = std::min(px + i % 4, cam.width - 1), v = std::min(py + i / 4, cam.height - 1);
+            const int u = std::min(px + i, cam.width - 1), v = py;
             const Eigen::Vector3d d = (R * Eigen::Vector3d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1)).normalized();
             p.dx[i] = static_cast<float>(d.x());
             p.dy[i] = static_cast<float>(d.y());

@@ -30,7 +30,13 @@ corpus() {  # corpus OUT [make args...]
   local out=$1; shift
   make --no-print-directory -s corpus BUILD="$build" SKIP_BUILD=1 LOGS="$work/logs" OUT="$out" CONFIG="$work/config.yaml" "$@"
 }
-same_corpus() { cmp -s "$1/manifest.json" "$2/manifest.json" && diff -rq "$1/shards" "$2/shards" > /dev/null; }
+same_corpus() {  # same_corpus A B: identical manifest and shards; on a difference, say where
+  if cmp -s "$1/manifest.json" "$2/manifest.json" && diff -rq "$1/shards" "$2/shards" > /dev/null; then return 0; fi
+  echo "  corpora differ ($1 vs $2):"
+  diff -rq "$1/shards" "$2/shards" | head -n 5 | sed 's/^/    /'
+  diff <(python3 -m json.tool "$1/manifest.json") <(python3 -m json.tool "$2/manifest.json") | head -n 20 | sed 's/^/    /'
+  return 1
+}
 
 # --- inputs: two short procedural logs, the test config ---
 "$bin/tbv-simulate" --out "$work/logs" --seed 11 --duration "${SIM_SECONDS:-4}" > "$work/sim1.txt"
@@ -72,7 +78,7 @@ for i in $(seq 1 "$kills"); do
   wait "$pid" 2>/dev/null || true
   echo "killed run $i after ${delay_ms} ms"
 done
-corpus "$work/B" -j2 > "$work/run_b.txt" 2>&1 || true
+corpus "$work/B" -j2 > "$work/run_b.txt" 2>&1 || { echo "  resume run failed:"; tail -n 20 "$work/run_b.txt" | sed 's/^/    /'; }
 check "resumed corpus after $kills kill -9 is byte-identical" same_corpus "$work/A" "$work/B"
 
 # 4. -j1 and one thread per stage

@@ -104,6 +104,58 @@ TEST(SimScene, RayHitsLieOnTheAnalyticSurface) {
   EXPECT_LT(worst, 1e-3);
 }
 
+TEST(SimScene, RaysThroughSharedEdgesAndVerticesNeverSlipThrough) {
+  // The true ground is closed inside the grid, so a ray aimed down at any point of it must hit
+  // it there. Rays aimed exactly at the grid's vertices and at the midpoints of its edges and
+  // diagonals are the ones Embree's (not watertight) triangle test lets through, about 8 % of
+  // them here; they would be single sky-coloured pixels on the road. SimScene re-casts them
+  // (sim_scene.h), so none is lost, as packets or as single rays, and each hit is where it was
+  // aimed.
+  const Town town = build_procedural_town(TownParams{}, 7);
+  const AnalyticGround ground(town.ground);
+  const HeightGrid grid = sample_analytic(ground, 1100.0, 2100.0, 1140, 2140, 1260, 2260);
+  const SimScene scene(grid, {});
+  const Eigen::Vector3d origin(1200.05, 2200.1, ground.height(1200.05, 2200.1) + 1.7);
+  const double at[3][2] = {{0, 0}, {0.5, 0}, {0.5, 0.5}};  // vertex, edge and diagonal midpoints
+  int packet_misses = 0, single_misses = 0, rays = 0, lane = 0;
+  double worst = 0;
+  alignas(64) float dx[16], dy[16], dz[16];
+  float target_t[16];
+  bool valid[16];
+  SimScene::Hits16 hits;
+  for (std::size_t r = 60; r < 260; ++r)
+    for (std::size_t c = 60; c < 260; ++c)
+      for (const auto& f : at) {
+        const Eigen::Vector2d q0 = grid.vertex_xy(r, c), q1 = grid.vertex_xy(r + 1, c + 1);
+        const double z = f[0] == 0   ? grid.at(r, c)
+                         : f[1] == 0 ? 0.5 * (grid.at(r, c) + grid.at(r, c + 1))
+                                     : 0.5 * (grid.at(r, c) + grid.at(r + 1, c + 1));
+        const Eigen::Vector3d target(q0.x() + f[0] * (q1.x() - q0.x()), q0.y() + f[1] * (q1.y() - q0.y()), z);
+        const Eigen::Vector3d d = (target - origin).normalized();
+        const RayHit single = scene.cast(origin, d, 500.0);
+        single_misses += single.hit ? 0 : 1;
+        if (single.hit) worst = std::max(worst, (single.point - target).norm());
+        dx[lane] = static_cast<float>(d.x());
+        dy[lane] = static_cast<float>(d.y());
+        dz[lane] = static_cast<float>(d.z());
+        target_t[lane] = static_cast<float>((target - origin).norm());
+        valid[lane] = true;
+        ++rays;
+        if (++lane < 16) continue;
+        scene.cast16(origin, dx, dy, dz, valid, 500.0f, hits);
+        for (int i = 0; i < 16; ++i) {
+          packet_misses += hits.hit[i] ? 0 : 1;
+          if (hits.hit[i]) worst = std::max(worst, static_cast<double>(std::abs(hits.t[i] - target_t[i])));
+        }
+        lane = 0;
+      }
+  EXPECT_EQ(rays, 120000);
+  EXPECT_GT(scene.slipped_rays_recast(), 10000u);  // of 240,000 casts: the repair is what holds
+  EXPECT_EQ(packet_misses, 0);
+  EXPECT_EQ(single_misses, 0);
+  EXPECT_LT(worst, 2e-3);  // metres: a re-cast ray lands within the nudge of its target
+}
+
 TEST(SimScene, ClippedPacketsFindTheSameHitsAsSingleRays) {
   // cast16 clips every ray to the slab between the scene's lowest and highest vertex; rays
   // upwards, grazing and down onto the ground and a box must give what cast() gives unclipped.
