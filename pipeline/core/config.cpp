@@ -95,8 +95,8 @@ Config Config::load_file(const std::filesystem::path& path) {
     const nlohmann::json base_name = config.root_["base"];
     TBV_CHECK(base_name.is_string(), path.string(), "'base' must name another config file");
     const std::filesystem::path base_path = path.parent_path() / base_name.get<std::string>();
-    TBV_CHECK(std::filesystem::weakly_canonical(base_path) != std::filesystem::weakly_canonical(path), path.string(),
-              "'base' names the file itself");
+    TBV_CHECK(std::filesystem::weakly_canonical(base_path) != std::filesystem::weakly_canonical(path),
+              path.string(), "'base' names the file itself");
     Config merged = load_file(base_path);
     config.root_.erase("base");
     merge_into(merged.root_, config.root_);
@@ -160,6 +160,8 @@ std::string Config::hash_of(const std::vector<std::string>& sections) const {
   return sha256_hex(subset.dump());
 }
 
-std::string Config::hash() const { return sha256_hex(root_.dump()); }
+std::string Config::hash() const {
+  return sha256_hex(root_.dump());
+}
 
 }  // namespace tbv

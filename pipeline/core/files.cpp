@@ -13,7 +13,9 @@
 namespace tbv {
 namespace {
 
-std::string errno_text() { return std::strerror(errno); }
+std::string errno_text() {
+  return std::strerror(errno);
+}
 
 void write_all(int fd, const char* data, std::size_t size, const fs::path& path) {
   while (size > 0) {
@@ -97,7 +99,8 @@ void AtomicFileWriter::commit() {
     fail(path_.string(), "close failed: {}", errno_text());
   }
   fd_ = -1;
-  if (::rename(temp_.c_str(), path_.c_str()) != 0) fail(path_.string(), "cannot rename into place: {}", errno_text());
+  if (::rename(temp_.c_str(), path_.c_str()) != 0)
+    fail(path_.string(), "cannot rename into place: {}", errno_text());
   committed_ = true;
   fsync_directory(path_.parent_path());
 }

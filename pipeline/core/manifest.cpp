@@ -11,7 +11,8 @@ namespace tbv {
 
 FileDigest digest_file(const std::filesystem::path& file, const std::filesystem::path& relative_to) {
   FileDigest digest;
-  digest.path = relative_to.empty() ? file.generic_string() : file.lexically_relative(relative_to).generic_string();
+  digest.path =
+      relative_to.empty() ? file.generic_string() : file.lexically_relative(relative_to).generic_string();
   digest.sha256 = sha256_file(file);
   std::error_code ec;
   digest.bytes = std::filesystem::file_size(file, ec);
@@ -73,7 +74,9 @@ StageRecord record_from_json(const nlohmann::json& json, const std::string& wher
   }
 }
 
-std::filesystem::path record_path(const std::filesystem::path& stage_dir) { return stage_dir / "record.json"; }
+std::filesystem::path record_path(const std::filesystem::path& stage_dir) {
+  return stage_dir / "record.json";
+}
 
 void write_record(const std::filesystem::path& stage_dir, const StageRecord& record) {
   write_file_atomic(record_path(stage_dir), to_json(record).dump(2) + "\n");

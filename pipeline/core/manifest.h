@@ -15,7 +15,7 @@
 namespace tbv {
 
 struct FileDigest {
-  std::string path;    // relative to the log folder (inputs) or the stage folder (outputs)
+  std::string path;  // relative to the log folder (inputs) or the stage folder (outputs)
   std::string sha256;
   std::uint64_t bytes = 0;
 };
@@ -26,12 +26,12 @@ struct StageRecord {
   std::string stage;
   std::string log_id;
   std::string tool_version;
-  std::string config_hash;                 // hash of the config sections the stage reads
+  std::string config_hash;  // hash of the config sections the stage reads
   std::vector<std::string> config_sections;
-  std::string status = "ok";               // "ok" or "failed"
-  std::string error;                       // one line, when failed
-  std::vector<FileDigest> inputs;          // raw log files and earlier stages' records
-  std::vector<FileDigest> outputs;         // every file the stage wrote (sorted by path)
+  std::string status = "ok";                          // "ok" or "failed"
+  std::string error;                                  // one line, when failed
+  std::vector<FileDigest> inputs;                     // raw log files and earlier stages' records
+  std::vector<FileDigest> outputs;                    // every file the stage wrote (sorted by path)
   nlohmann::json summary = nlohmann::json::object();  // stage-specific counts
 
   bool ok() const { return status == "ok"; }

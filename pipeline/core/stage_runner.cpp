@@ -47,8 +47,8 @@ std::vector<FileDigest> digest_outputs(const fs::path& dir) {
 /// Replaces `final_dir` by `staging_dir` (two renames). A crash in between leaves the stage
 /// folder absent, which readers treat as "not run": never half-written.
 void swap_into_place(const fs::path& staging_dir, const fs::path& final_dir) {
-  const fs::path old_dir = final_dir.parent_path() / ("." + final_dir.filename().string() + ".old-" +
-                                                      std::to_string(::getpid()));
+  const fs::path old_dir =
+      final_dir.parent_path() / ("." + final_dir.filename().string() + ".old-" + std::to_string(::getpid()));
   std::error_code ec;
   if (fs::exists(final_dir, ec)) {
     fs::rename(final_dir, old_dir, ec);
@@ -86,7 +86,8 @@ class StageRun {
     }
     StageRecord record = base_record(result.log_id);
     const fs::path final_dir = out_root_ / result.log_id / stage_.name();
-    const fs::path staging = out_root_ / result.log_id / ("." + stage_.name() + ".staging-" + std::to_string(::getpid()));
+    const fs::path staging =
+        out_root_ / result.log_id / ("." + stage_.name() + ".staging-" + std::to_string(::getpid()));
     try {
       std::error_code ec;
       if (!fs::is_directory(log_dir, ec)) fail(log_dir.string(), "not a log directory");
@@ -120,7 +121,8 @@ class StageRun {
     std::vector<fs::path> leftovers;
     for (const auto& entry : fs::directory_iterator(log_out)) {
       const std::string name = entry.path().filename().string();
-      if (name.rfind(staging_prefix, 0) == 0 || name.rfind(old_prefix, 0) == 0) leftovers.push_back(entry.path());
+      if (name.rfind(staging_prefix, 0) == 0 || name.rfind(old_prefix, 0) == 0)
+        leftovers.push_back(entry.path());
     }
     for (const auto& path : leftovers) fs::remove_all(path, ec);
   }
@@ -209,9 +211,10 @@ int run_stage_main(Stage& stage, int argc, char** argv) {
   app.set_version_flag("--version", std::string(kToolVersion));
   stage.add_options(app);
   app.add_option("logs", log_dirs, "Raw log folders (each named by its log id)");
-  app.footer("Exit status: 0 when every log succeeded, 1 when any log failed, 2 on usage errors.\n"
-             "Every log gets OUT/<log_id>/" + stage.name() +
-             "/record.json (status ok or failed, inputs, outputs with sha256).");
+  app.footer(
+      "Exit status: 0 when every log succeeded, 1 when any log failed, 2 on usage errors.\n"
+      "Every log gets OUT/<log_id>/" +
+      stage.name() + "/record.json (status ok or failed, inputs, outputs with sha256).");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -250,7 +253,8 @@ int run_stage_main(Stage& stage, int argc, char** argv) {
     }
   }
   if (out_root.empty() || log_dirs.empty()) {
-    std::fprintf(stderr, "%s: error: --out and at least one LOG_DIR are required (see --help)\n", program.c_str());
+    std::fprintf(stderr, "%s: error: --out and at least one LOG_DIR are required (see --help)\n",
+                 program.c_str());
     return 2;
   }
 
@@ -269,7 +273,8 @@ int run_stage_main(Stage& stage, int argc, char** argv) {
                    result.seconds);
     } else {
       ++failed;
-      std::fprintf(stderr, "%s: error: %s: %s\n", program.c_str(), result.log_id.c_str(), result.message.c_str());
+      std::fprintf(stderr, "%s: error: %s: %s\n", program.c_str(), result.log_id.c_str(),
+                   result.message.c_str());
     }
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();

@@ -44,7 +44,7 @@ struct StageContext {
 struct StageOutcome {
   std::vector<FileDigest> inputs;  // raw files read (digest_file(path, log_dir)) ...
   nlohmann::json summary = nlohmann::json::object();
-  std::string summary_line;        // human summary for the log line, e.g. "12 frames, 3 warm-up"
+  std::string summary_line;  // human summary for the log line, e.g. "12 frames, 3 warm-up"
 };
 
 class Stage {

@@ -19,7 +19,11 @@ Viewpoint viewpoint_of(const Config& config);
 
 std::string_view to_string(Viewpoint viewpoint);
 
-inline bool includes_bev(Viewpoint v) { return v != Viewpoint::EgoView; }
-inline bool includes_egoview(Viewpoint v) { return v != Viewpoint::Bev; }
+inline bool includes_bev(Viewpoint v) {
+  return v != Viewpoint::EgoView;
+}
+inline bool includes_egoview(Viewpoint v) {
+  return v != Viewpoint::Bev;
+}
 
 }  // namespace tbv

@@ -35,7 +35,9 @@ cv::Mat tile_from(cv::Mat image, cv::Size size) {
 }
 
 /// The tile of a missing output (an impossible or invisible change).
-cv::Mat dark_tile(cv::Size size) { return cv::Mat(size, CV_8UC3, cv::Scalar(40, 40, 40)); }
+cv::Mat dark_tile(cv::Size size) {
+  return cv::Mat(size, CV_8UC3, cv::Scalar(40, 40, 40));
+}
 
 /// The image file scaled to `size` (a dark tile when the file does not exist).
 cv::Mat tile_of(const fs::path& file, cv::Size size) {
@@ -44,11 +46,14 @@ cv::Mat tile_of(const fs::path& file, cv::Size size) {
   return tile_from(image::read_image(file), size);
 }
 
-cv::Mat tile_of(const fs::path& file, int tile_px) { return tile_of(file, cv::Size(tile_px, tile_px)); }
+cv::Mat tile_of(const fs::path& file, int tile_px) {
+  return tile_of(file, cv::Size(tile_px, tile_px));
+}
 
 void caption(cv::Mat& tile, const std::string& text) {
   cv::rectangle(tile, cv::Point(0, 0), cv::Point(tile.cols, 18), cv::Scalar(0, 0, 0), cv::FILLED);
-  cv::putText(tile, text, cv::Point(4, 13), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(255, 255, 255), 1, cv::LINE_AA);
+  cv::putText(tile, text, cv::Point(4, 13), cv::FONT_HERSHEY_SIMPLEX, 0.4, cv::Scalar(255, 255, 255), 1,
+              cv::LINE_AA);
 }
 
 /// Outlines a sidecar's change_box [xmin, ymin, xmax, ymax] (city metres) on a tile.
@@ -57,7 +62,9 @@ void outline_change(cv::Mat& tile, const json& box, const BevCanvas& canvas) {
   const double scale = static_cast<double>(tile.cols) / canvas.size_px();
   const Eigen::Vector2d a = canvas.city_to_pixel({box[0].get<double>(), box[1].get<double>()}) * scale;
   const Eigen::Vector2d b = canvas.city_to_pixel({box[2].get<double>(), box[3].get<double>()}) * scale;
-  const auto px = [&](double v) { return static_cast<int>(std::lround(std::clamp(v, -2.0, tile.cols + 2.0))); };
+  const auto px = [&](double v) {
+    return static_cast<int>(std::lround(std::clamp(v, -2.0, tile.cols + 2.0)));
+  };
   cv::rectangle(tile, cv::Point(px(std::min(a.x(), b.x())) - 3, px(std::min(a.y(), b.y())) - 3),
                 cv::Point(px(std::max(a.x(), b.x())) + 3, px(std::max(a.y(), b.y())) + 3), kMagenta, 2);
 }
@@ -73,7 +80,8 @@ void outline_difference(cv::Mat& tile, const cv::Mat& a, const cv::Mat& b) {
   if (box.area() == 0) return;
   const double sx = static_cast<double>(tile.cols) / a.cols, sy = static_cast<double>(tile.rows) / a.rows;
   cv::rectangle(tile, cv::Point(static_cast<int>(box.x * sx) - 3, static_cast<int>(box.y * sy) - 3),
-                cv::Point(static_cast<int>((box.x + box.width) * sx) + 3, static_cast<int>((box.y + box.height) * sy) + 3),
+                cv::Point(static_cast<int>((box.x + box.width) * sx) + 3,
+                          static_cast<int>((box.y + box.height) * sy) + 3),
                 kMagenta, 2);
 }
 
@@ -118,7 +126,8 @@ cv::Mat frame_row(const fs::path& out_root, const FrameRef& ref, int tile_px) {
     std::error_code ec;
     if (fs::exists(sidecar_path, ec)) {
       const json sidecar = json::parse(read_file(sidecar_path));
-      if (sidecar.value("status", "") == "ok") outline_change(tile, sidecar.value("change_box", json()), canvas);
+      if (sidecar.value("status", "") == "ok")
+        outline_change(tile, sidecar.value("change_box", json()), canvas);
     }
     caption(tile, name);
     tiles.push_back(tile);
@@ -168,10 +177,17 @@ std::string html_escape(const std::string& text) {
   std::string out;
   for (char c : text) {
     switch (c) {
-      case '<': out += "&lt;"; break;
-      case '>': out += "&gt;"; break;
-      case '&': out += "&amp;"; break;
-      default: out += c;
+      case '<':
+        out += "&lt;";
+        break;
+      case '>':
+        out += "&gt;";
+        break;
+      case '&':
+        out += "&amp;";
+        break;
+      default:
+        out += c;
     }
   }
   return out;
@@ -180,7 +196,8 @@ std::string html_escape(const std::string& text) {
 std::string table(const std::vector<std::pair<std::string, std::string>>& rows, const std::string& head1,
                   const std::string& head2) {
   std::string html = "<table><tr><th>" + head1 + "</th><th>" + head2 + "</th></tr>\n";
-  for (const auto& [k, v] : rows) html += "<tr><td>" + html_escape(k) + "</td><td>" + html_escape(v) + "</td></tr>\n";
+  for (const auto& [k, v] : rows)
+    html += "<tr><td>" + html_escape(k) + "</td><td>" + html_escape(v) + "</td></tr>\n";
   return html + "</table>\n";
 }
 
@@ -195,15 +212,18 @@ std::string html_page(const json& manifest, const json& accuracy, const std::vec
   std::vector<std::pair<std::string, std::string>> yields;
   for (const auto& [view, view_yields] : manifest["yields"].items())
     for (const auto& [variant, row] : view_yields["corpus"].items())
-      yields.emplace_back(view + " " + variant, fmt::format("{} ({:.1f} % of frames)", row["examples"].get<int>(),
-                                                            100.0 * row["share_of_frames"].get<double>()));
+      yields.emplace_back(view + " " + variant,
+                          fmt::format("{} ({:.1f} % of frames)", row["examples"].get<int>(),
+                                      100.0 * row["share_of_frames"].get<double>()));
   std::string html =
       "<!doctype html><html><head><meta charset=\"utf-8\"><title>tbvgen corpus report</title>"
       "<style>body{font-family:sans-serif;margin:2em}table{border-collapse:collapse;margin:1em 0}"
-      "td,th{border:1px solid #ccc;padding:4px 10px;text-align:left}img{max-width:100%}</style></head><body>\n"
+      "td,th{border:1px solid #ccc;padding:4px "
+      "10px;text-align:left}img{max-width:100%}</style></head><body>\n"
       "<h1>tbvgen corpus report</h1>\n<p>tool version " +
-      manifest["tool_version"].get<std::string>() + ", config " + manifest["config_hash"].get<std::string>().substr(0, 12) +
-      "</p>\n<h2>Corpus</h2>\n" + table(overview, "what", "count") + "<h2>Yields</h2>\n" +
+      manifest["tool_version"].get<std::string>() + ", config " +
+      manifest["config_hash"].get<std::string>().substr(0, 12) + "</p>\n<h2>Corpus</h2>\n" +
+      table(overview, "what", "count") + "<h2>Yields</h2>\n" +
       table(yields, "view and variant", "frames where it exists");
   if (!accuracy.is_null()) {
     std::vector<std::pair<std::string, std::string>> rows;
@@ -216,9 +236,10 @@ std::string html_page(const json& manifest, const json& accuracy, const std::vec
     for (const auto& f : manifest["failed_logs"]) rows.emplace_back(f["log_id"], f["error"]);
     html += "<h2>Failed logs</h2>\n" + table(rows, "log", "error");
   }
-  html += "<h2>Frames</h2>\n<p>BEV: sensor | map | blend | the six negatives (change outlined in magenta); "
-          "below it, when the corpus has the ego-view: front camera | ego map | blend | the negatives that pass "
-          "the ego-view gate (what the change redrew outlined in magenta)</p>\n";
+  html +=
+      "<h2>Frames</h2>\n<p>BEV: sensor | map | blend | the six negatives (change outlined in magenta); "
+      "below it, when the corpus has the ego-view: front camera | ego map | blend | the negatives that pass "
+      "the ego-view gate (what the change redrew outlined in magenta)</p>\n";
   for (const auto& t : thumbs) html += "<p><img src=\"" + t + "\" alt=\"" + t + "\"></p>\n";
   return html + "</body></html>\n";
 }
@@ -235,7 +256,8 @@ void write_corpus_report(const fs::path& out_root, const ReportOptions& options)
   }
   json accuracy;
   std::error_code ec;
-  if (fs::exists(out_root / "accuracy.json", ec)) accuracy = json::parse(read_file(out_root / "accuracy.json"));
+  if (fs::exists(out_root / "accuracy.json", ec))
+    accuracy = json::parse(read_file(out_root / "accuracy.json"));
   if (accuracy.is_object() && accuracy.contains("mean")) accuracy = accuracy["mean"];
 
   const fs::path report = out_root / "report";
@@ -245,7 +267,8 @@ void write_corpus_report(const fs::path& out_root, const ReportOptions& options)
     // A corpus of one viewpoint has only that row.
     std::vector<cv::Mat> views;
     std::error_code ec;
-    const fs::path bev_sensor = out_root / ref.log_id / "ortho" / (std::to_string(ref.frame.timestamp_ns) + ".sensor.jpg");
+    const fs::path bev_sensor =
+        out_root / ref.log_id / "ortho" / (std::to_string(ref.frame.timestamp_ns) + ".sensor.jpg");
     if (fs::exists(bev_sensor, ec)) views.push_back(frame_row(out_root, ref, options.tile_px));
     if (cv::Mat ego = ego_frame_row(out_root, ref, options.tile_px); !ego.empty()) views.push_back(ego);
     if (views.empty()) continue;
@@ -264,9 +287,11 @@ void write_corpus_report(const fs::path& out_root, const ReportOptions& options)
 }
 
 int run_report_main(int argc, char** argv) {
-  CLI::App app("Writes OUT/report/: a contact sheet of a few frames (sensor | map | blend | the six negatives with "
-               "the change outlined, and the same in the ego-view when the corpus has it) and index.html with the corpus counts, yields and accuracy figures.",
-               "tbv-report");
+  CLI::App app(
+      "Writes OUT/report/: a contact sheet of a few frames (sensor | map | blend | the six negatives with "
+      "the change outlined, and the same in the ego-view when the corpus has it) and index.html with the "
+      "corpus counts, yields and accuracy figures.",
+      "tbv-report");
   std::string out_root;
   ReportOptions options;
   app.add_option("--out", out_root, "The corpus output root (holds manifest.json)")->required();

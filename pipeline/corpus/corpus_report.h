@@ -9,8 +9,8 @@
 namespace tbv {
 
 struct ReportOptions {
-  int frames = 3;       // rows of the contact sheet (frames spread over the corpus)
-  int tile_px = 300;    // each image downscaled to this size
+  int frames = 3;     // rows of the contact sheet (frames spread over the corpus)
+  int tile_px = 300;  // each image downscaled to this size
 };
 
 /// Writes OUT/report/contact_sheet.png, OUT/report/index.html and OUT/report/thumbs/*.jpg.

@@ -27,13 +27,16 @@ using nlohmann::json;
 ShardOptions ShardOptions::from_config(const Config& config) {
   ShardOptions options;
   options.prefix = config.get_or<std::string>("shard.prefix", options.prefix);
-  options.max_samples_per_shard = config.get_or<std::size_t>("shard.max_samples_per_shard", options.max_samples_per_shard);
-  options.max_bytes_per_shard = config.get_or<std::uint64_t>("shard.max_bytes_per_shard", options.max_bytes_per_shard);
+  options.max_samples_per_shard =
+      config.get_or<std::size_t>("shard.max_samples_per_shard", options.max_samples_per_shard);
+  options.max_bytes_per_shard =
+      config.get_or<std::uint64_t>("shard.max_bytes_per_shard", options.max_bytes_per_shard);
   options.viewpoint = viewpoint_of(config);
   options.default_split = config.get_or<std::string>("shard.default_split", options.default_split);
   options.eval_splits_only_no_change =
       config.get_or<bool>("shard.eval_splits_only_no_change", options.eval_splits_only_no_change);
-  TBV_CHECK(options.max_samples_per_shard > 0, config.origin(), "shard.max_samples_per_shard must be positive");
+  TBV_CHECK(options.max_samples_per_shard > 0, config.origin(),
+            "shard.max_samples_per_shard must be positive");
   TBV_CHECK(!options.prefix.empty() && is_valid_log_id(options.prefix), config.origin(),
             "shard.prefix must be a plain file-name prefix");
   return options;
@@ -79,7 +82,8 @@ struct Sample {
 };
 
 json pose_json(const QuatPose& p) {
-  return {{"qw", p.qw}, {"qx", p.qx}, {"qy", p.qy}, {"qz", p.qz}, {"tx_m", p.tx}, {"ty_m", p.ty}, {"tz_m", p.tz}};
+  return {{"qw", p.qw},   {"qx", p.qx},   {"qy", p.qy},  {"qz", p.qz},
+          {"tx_m", p.tx}, {"ty_m", p.ty}, {"tz_m", p.tz}};
 }
 
 std::optional<json> read_json_if_exists(const fs::path& path) {
@@ -172,14 +176,14 @@ void add_sample(LogSamples& result, const FrameContext& f, ChangeType variant, c
 
 /// Where one view keeps a frame's files, and what its samples carry.
 struct ViewFiles {
-  std::string view;                    // "bev" / "egoview"
-  std::string key_infix;               // between the timestamp and the variant in a sample key
-  std::vector<Member> shared;          // the frame's image members, in every sample of the view
-  fs::path positive_map;               // the no_change map
-  fs::path negative_dir;               // <ts>.<variant>.json sidecars and their map files
-  std::string map_suffix;              // member suffix and file suffix of a map
-  json::json_pointer sidecar_status;   // where a negative's sidecar says "ok"
-  json extra = json::object();         // more keys for every sample's JSON
+  std::string view;                   // "bev" / "egoview"
+  std::string key_infix;              // between the timestamp and the variant in a sample key
+  std::vector<Member> shared;         // the frame's image members, in every sample of the view
+  fs::path positive_map;              // the no_change map
+  fs::path negative_dir;              // <ts>.<variant>.json sidecars and their map files
+  std::string map_suffix;             // member suffix and file suffix of a map
+  json::json_pointer sidecar_status;  // where a negative's sidecar says "ok"
+  json extra = json::object();        // more keys for every sample's JSON
 };
 
 /// The samples of a frame in one view: the positive map with the real-change label, and each
@@ -286,7 +290,8 @@ json write_one_shard(const fs::path& path, const std::vector<const Sample*>& sam
   TarWriter tar(path);
   for (const Sample* sample : samples)
     for (const auto& [name, m] : sorted_members(*sample))
-      tar.add(name, m == nullptr ? std::string_view(sample->json_text) : std::string_view(read_file(m->file)));
+      tar.add(name,
+              m == nullptr ? std::string_view(sample->json_text) : std::string_view(read_file(m->file)));
   tar.finish();
   return {{"name", path.filename().string()},
           {"sha256", sha256_file(path)},
@@ -295,7 +300,8 @@ json write_one_shard(const fs::path& path, const std::vector<const Sample*>& sam
 }
 
 /// Groups samples into shards by count and byte limits, in order.
-std::vector<std::vector<const Sample*>> plan_shards(const std::vector<Sample>& samples, const ShardOptions& options) {
+std::vector<std::vector<const Sample*>> plan_shards(const std::vector<Sample>& samples,
+                                                    const ShardOptions& options) {
   std::vector<std::vector<const Sample*>> shards;
   std::uint64_t bytes = 0;
   for (const Sample& sample : samples) {
@@ -319,7 +325,8 @@ void remove_stale_shards(const fs::path& shard_dir, const json& listed) {
   for (const auto& entry : fs::directory_iterator(shard_dir)) {
     const std::string name = entry.path().filename().string();
     const bool temporary = name.rfind(".", 0) == 0 && name.find(".tmp-") != std::string::npos;
-    if (temporary || (entry.path().extension() == ".tar" && std::find(keep.begin(), keep.end(), name) == keep.end()))
+    if (temporary ||
+        (entry.path().extension() == ".tar" && std::find(keep.begin(), keep.end(), name) == keep.end()))
       stale.push_back(entry.path());
   }
   for (const auto& path : stale) fs::remove(path, ec);
@@ -350,8 +357,9 @@ struct ViewTotals {
   json yields_json() const {
     json corpus = json::object();
     for (const auto& [variant, n] : examples)
-      corpus[variant] = {{"examples", n},
-                         {"share_of_frames", frames ? static_cast<double>(n) / static_cast<double>(frames) : 0.0}};
+      corpus[variant] = {
+          {"examples", n},
+          {"share_of_frames", frames ? static_cast<double>(n) / static_cast<double>(frames) : 0.0}};
     return {{"frames", frames}, {"corpus", corpus}, {"per_log", per_log}};
   }
 };
@@ -378,15 +386,19 @@ CorpusResult write_corpus(const std::vector<CorpusLog>& input_logs, const fs::pa
         ++samples_per_split[s.split];
         views[s.view].add_sample(s);
       }
-      log_entries.push_back({{"log_id", log.log_id}, {"status", "ok"}, {"split", log.split},
-                             {"frames", log_samples.frames}, {"samples", log_samples.samples.size()},
+      log_entries.push_back({{"log_id", log.log_id},
+                             {"status", "ok"},
+                             {"split", log.split},
+                             {"frames", log_samples.frames},
+                             {"samples", log_samples.samples.size()},
                              {"stage_records", log_samples.stage_records}});
       std::move(log_samples.samples.begin(), log_samples.samples.end(), std::back_inserter(samples));
       ++result.logs_ok;
     } catch (const Error& e) {
       ++result.logs_failed;
       failed.push_back({{"log_id", log.log_id}, {"error", e.what()}});
-      log_entries.push_back({{"log_id", log.log_id}, {"status", "failed"}, {"split", log.split}, {"error", e.what()}});
+      log_entries.push_back(
+          {{"log_id", log.log_id}, {"status", "failed"}, {"split", log.split}, {"error", e.what()}});
     }
   }
 
@@ -437,14 +449,16 @@ CorpusResult write_corpus(const std::vector<CorpusLog>& input_logs, const fs::pa
 }
 
 std::string corpus_summary(const CorpusResult& result) {
-  std::string text = fmt::format("logs: {} ok, {} failed; frames: {}; samples: {}; shards: {}\n", result.logs_ok,
-                                 result.logs_failed, result.frames, result.samples, result.shards);
+  std::string text =
+      fmt::format("logs: {} ok, {} failed; frames: {}; samples: {}; shards: {}\n", result.logs_ok,
+                  result.logs_failed, result.frames, result.samples, result.shards);
   const json& counts = result.manifest["counts"];
-  for (const auto& [split, n] : counts["samples_per_split"].items()) text += fmt::format("  split {:<6} {:>8} samples\n", split, n.get<std::size_t>());
+  for (const auto& [split, n] : counts["samples_per_split"].items())
+    text += fmt::format("  split {:<6} {:>8} samples\n", split, n.get<std::size_t>());
   for (const auto& [view, yields] : result.manifest["yields"].items()) {
     const std::size_t frames = yields["frames"].get<std::size_t>();
-    text += fmt::format("  {} yields over {} frames (frames where the variant exists / share of frames):\n", view,
-                        frames);
+    text += fmt::format("  {} yields over {} frames (frames where the variant exists / share of frames):\n",
+                        view, frames);
     for (ChangeType type : kAllVariants) {
       const std::string name(to_string(type));
       const json& table = yields["corpus"];
@@ -461,8 +475,10 @@ std::string corpus_summary(const CorpusResult& result) {
 int run_shard_main(int argc, char** argv) {
   CLI::App app(
       "Packs the per-frame outputs of every log into WebDataset tar shards OUT/shards/<prefix>-%06d.tar and "
-      "writes the corpus manifest OUT/manifest.json: BEV samples (ortho, rasterize, perturb) and ego-view samples "
-      "(egoview), as the config's viewpoint (bev, egoview, both) says. Logs whose stages did not all succeed are "
+      "writes the corpus manifest OUT/manifest.json: BEV samples (ortho, rasterize, perturb) and ego-view "
+      "samples "
+      "(egoview), as the config's viewpoint (bev, egoview, both) says. Logs whose stages did not all succeed "
+      "are "
       "listed in the manifest as failed, with their error.",
       "tbv-shard");
   std::string config_path, out_root;
@@ -471,11 +487,13 @@ int run_shard_main(int argc, char** argv) {
   app.add_option("--config", config_path, "YAML configuration (default: configs/default.yaml)");
   app.add_option("--out", out_root, "Output root holding OUT/<log_id>/<stage>/ of every log");
   app.add_flag("-q,--quiet", quiet, "Only warnings and errors");
-  app.add_flag("--print-config-hash", print_config_hash, "Print the hash of the config sections read, and exit");
+  app.add_flag("--print-config-hash", print_config_hash,
+               "Print the hash of the config sections read, and exit");
   app.set_version_flag("--version", std::string(kToolVersion));
   app.add_option("logs", log_dirs, "Raw log folders (their parent folder train/val/test gives the split)");
-  app.footer("Exit status: 0 when the corpus was written and every log is in it, 1 when some logs failed, "
-             "2 on usage errors or when the corpus cannot be written.");
+  app.footer(
+      "Exit status: 0 when the corpus was written and every log is in it, 1 when some logs failed, "
+      "2 on usage errors or when the corpus cannot be written.");
   try {
     app.parse(argc, argv);
   } catch (const CLI::ParseError& e) {
@@ -483,14 +501,16 @@ int run_shard_main(int argc, char** argv) {
   }
   init_logging("tbv-shard", quiet ? Verbosity::Quiet : Verbosity::Normal);
   try {
-    const Config config = Config::load_file(config_path.empty() ? default_config_path() : fs::path(config_path));
+    const Config config =
+        Config::load_file(config_path.empty() ? default_config_path() : fs::path(config_path));
     const std::vector<std::string> sections = {"viewpoint", "ingest",  "bev",     "groundmesh", "ortho",
                                                "rasterize", "perturb", "egoview", "labels",     "shard"};
     if (print_config_hash) {
       std::printf("%s\n", config.hash_of(sections).c_str());
       return 0;
     }
-    TBV_CHECK(!out_root.empty() && !log_dirs.empty(), "tbv-shard", "--out and at least one LOG_DIR are required");
+    TBV_CHECK(!out_root.empty() && !log_dirs.empty(), "tbv-shard",
+              "--out and at least one LOG_DIR are required");
     const ShardOptions options = ShardOptions::from_config(config);
     std::vector<CorpusLog> logs;
     for (const auto& dir : log_dirs) {
@@ -504,7 +524,8 @@ int run_shard_main(int argc, char** argv) {
     const CorpusResult result = write_corpus(logs, out_root, options, config.hash_of(sections));
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
     std::printf("%s", corpus_summary(result).c_str());
-    spdlog::info("corpus written to {} in {:.1f} s", (fs::path(out_root) / "manifest.json").string(), seconds);
+    spdlog::info("corpus written to {} in {:.1f} s", (fs::path(out_root) / "manifest.json").string(),
+                 seconds);
     return result.logs_failed == 0 ? 0 : 1;
   } catch (const std::exception& e) {
     std::fprintf(stderr, "tbv-shard: error: %s\n", e.what());

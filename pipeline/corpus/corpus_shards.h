@@ -2,8 +2,10 @@
 // The shard stage: packs every (frame, view, variant) sample of every successful log into
 // WebDataset tar shards and writes the corpus manifest, the commit record of a corpus.
 //
-//   OUT/shards/<prefix>-000000.tar ...   BEV samples      <log_id>/<ts>__<variant>.{json,map.png,sensor.jpg,valid.png}
-//                                        ego-view samples <log_id>/<ts>__ego__<variant>.{json,ego_map.png,ego_sensor.jpg}
+//   OUT/shards/<prefix>-000000.tar ...   BEV samples
+//   <log_id>/<ts>__<variant>.{json,map.png,sensor.jpg,valid.png}
+//                                        ego-view samples
+//                                        <log_id>/<ts>__ego__<variant>.{json,ego_map.png,ego_sensor.jpg}
 //   OUT/manifest.json                    shards (sha256, bytes, samples), logs, counts, yields, failures
 //
 // The config's `viewpoint` (bev, egoview, both) says which views are packed and so which

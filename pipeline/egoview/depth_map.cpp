@@ -99,7 +99,8 @@ cv::Mat pull_push(const cv::Mat& splat) {
 
 }  // namespace
 
-DepthMap DepthMap::from_camera_points(const std::vector<Eigen::Vector3d>& camera_points, const PinholeCamera& camera) {
+DepthMap DepthMap::from_camera_points(const std::vector<Eigen::Vector3d>& camera_points,
+                                      const PinholeCamera& camera) {
   DepthMap map;
   cv::Mat splat(camera.height(), camera.width(), CV_32F, kEmpty);
   std::vector<cv::Point> pixels;
@@ -127,8 +128,8 @@ DepthMap DepthMap::from_camera_points(const std::vector<Eigen::Vector3d>& camera
   return map;
 }
 
-DepthMap DepthMap::from_sweep(const std::vector<Eigen::Vector3f>& sweep_ego_points, const SE3& image_ego_SE3_sweep_ego,
-                              const PinholeCamera& camera) {
+DepthMap DepthMap::from_sweep(const std::vector<Eigen::Vector3f>& sweep_ego_points,
+                              const SE3& image_ego_SE3_sweep_ego, const PinholeCamera& camera) {
   const SE3 camera_SE3_sweep = camera.camera_SE3_ego() * image_ego_SE3_sweep_ego;
   std::vector<Eigen::Vector3d> points;
   points.reserve(sweep_ego_points.size());

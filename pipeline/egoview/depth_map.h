@@ -23,11 +23,12 @@ class DepthMap {
  public:
   DepthMap() = default;
   /// Builds the map from points given in the CAMERA frame.
-  static DepthMap from_camera_points(const std::vector<Eigen::Vector3d>& camera_points, const PinholeCamera& camera);
+  static DepthMap from_camera_points(const std::vector<Eigen::Vector3d>& camera_points,
+                                     const PinholeCamera& camera);
   /// Points in the ego frame at the sweep time, moved to the ego frame at the image time with
   /// image_ego_SE3_sweep_ego = inv(city_SE3_ego(t_img)) * city_SE3_ego(t_sweep).
-  static DepthMap from_sweep(const std::vector<Eigen::Vector3f>& sweep_ego_points, const SE3& image_ego_SE3_sweep_ego,
-                             const PinholeCamera& camera);
+  static DepthMap from_sweep(const std::vector<Eigen::Vector3f>& sweep_ego_points,
+                             const SE3& image_ego_SE3_sweep_ego, const PinholeCamera& camera);
 
   int width() const { return depth_.cols; }
   int height() const { return depth_.rows; }

@@ -75,7 +75,8 @@ std::vector<Triangle2> triangulate_polygon(const Polyline2& ring) {
       const std::size_t v = idx[j];
       if (v == i0 || v == i1 || v == i2) continue;
       const Eigen::Vector2d& p = pts[v];
-      if ((p - a).squaredNorm() == 0.0 || (p - b).squaredNorm() == 0.0 || (p - c).squaredNorm() == 0.0) continue;
+      if ((p - a).squaredNorm() == 0.0 || (p - b).squaredNorm() == 0.0 || (p - c).squaredNorm() == 0.0)
+        continue;
       if (in_triangle(p, a, b, c)) ear = false;
     }
     // A ring with no clean ear (self-intersecting input): force the current convex-most vertex.
@@ -97,7 +98,8 @@ std::vector<Triangle2> triangulate_polygon(const Polyline2& ring) {
       ++failures;
     }
   }
-  if (cross(pts[idx[0]], pts[idx[1]], pts[idx[2]]) > 0.0) out.push_back({pts[idx[0]], pts[idx[1]], pts[idx[2]]});
+  if (cross(pts[idx[0]], pts[idx[1]], pts[idx[2]]) > 0.0)
+    out.push_back({pts[idx[0]], pts[idx[1]], pts[idx[2]]});
   return out;
 }
 
@@ -113,7 +115,8 @@ Polyline2 clip_half_plane(const Polyline2& convex, const Eigen::Vector2d& n, dou
   return out;
 }
 
-std::vector<Triangle2> clip_triangle_to_box(const Triangle2& t, const Eigen::Vector2d& lo, const Eigen::Vector2d& hi) {
+std::vector<Triangle2> clip_triangle_to_box(const Triangle2& t, const Eigen::Vector2d& lo,
+                                            const Eigen::Vector2d& hi) {
   std::vector<Triangle2> out;
   const bool contained = std::all_of(t.begin(), t.end(), [&](const Eigen::Vector2d& p) {
     return p.x() >= lo.x() && p.y() >= lo.y() && p.x() <= hi.x() && p.y() <= hi.y();

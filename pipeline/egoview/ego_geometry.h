@@ -31,7 +31,8 @@ std::vector<Triangle2> triangulate_polygon(const Polyline2& ring);
 /// A convex polygon clipped to the half-plane n . p >= offset (Sutherland-Hodgman).
 Polyline2 clip_half_plane(const Polyline2& convex, const Eigen::Vector2d& n, double offset);
 /// A triangle clipped to an axis-aligned box, as a fan of triangles.
-std::vector<Triangle2> clip_triangle_to_box(const Triangle2& t, const Eigen::Vector2d& lo, const Eigen::Vector2d& hi);
+std::vector<Triangle2> clip_triangle_to_box(const Triangle2& t, const Eigen::Vector2d& lo,
+                                            const Eigen::Vector2d& hi);
 
 /// Splits a triangle so that no edge is longer than max_edge: each edge into ceil(len / max_edge)
 /// pieces computed only from that edge (conforming: two triangles sharing an edge split it at

@@ -22,8 +22,8 @@ EgoViewOptions EgoViewOptions::from_config(const Config& config) {
   o.drivable_area_range_m = config.positive_or("egoview.drivable_area_range_m", o.drivable_area_range_m);
   o.occlusion = config.get_or<bool>("egoview.occlusion", o.occlusion);
   o.slack_m = config.get_or<double>("egoview.slack_m", o.slack_m);
-  TBV_CHECK(o.slack_m >= 0.0 && o.slack_m < 1e6, config.origin(), "key 'egoview.slack_m' must be >= 0 (got {})",
-            o.slack_m);
+  TBV_CHECK(o.slack_m >= 0.0 && o.slack_m < 1e6, config.origin(),
+            "key 'egoview.slack_m' must be >= 0 (got {})", o.slack_m);
   o.slack_min_range_m = config.positive_or("egoview.slack_min_range_m", o.slack_min_range_m);
   o.draw_without_depth = config.get_or<bool>("egoview.draw_without_depth", o.draw_without_depth);
   o.gate_spacing_m = config.positive_or("egoview.gate_spacing_m", o.gate_spacing_m);

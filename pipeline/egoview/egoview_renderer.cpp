@@ -55,7 +55,8 @@ class Lifter {
 
   bool outside(const CameraTriangle& t, double margin) const {
     for (const Plane& plane : planes_) {
-      if (std::all_of(t.begin(), t.end(), [&](const Eigen::Vector3d& p) { return plane.n.dot(p) < plane.offset - margin; }))
+      if (std::all_of(t.begin(), t.end(),
+                      [&](const Eigen::Vector3d& p) { return plane.n.dot(p) < plane.offset - margin; }))
         return true;
     }
     return false;
@@ -80,7 +81,8 @@ struct Painter {
 
 void draw_drivable_areas(Painter& painter, const LocalMap& local, const EgoViewScene& scene, double range) {
   const Eigen::Vector2d ego = scene.city_SE3_ego.translation().head<2>();
-  const Eigen::Vector2d lo = ego - Eigen::Vector2d::Constant(range), hi = ego + Eigen::Vector2d::Constant(range);
+  const Eigen::Vector2d lo = ego - Eigen::Vector2d::Constant(range),
+                        hi = ego + Eigen::Vector2d::Constant(range);
   for (const DrivableArea& area : local.drivable_areas) {
     std::vector<CameraTriangle> tris;
     for (const Triangle2& t : triangulate_polygon(area.polygon()))
@@ -93,7 +95,8 @@ void draw_lane_polygons(Painter& painter, const LocalMap& local, const EgoViewSc
   // Clipped to the same box as the drivable area: bounds the subdivision of a lane with a
   // corrupt far-away vertex.
   const Eigen::Vector2d ego = scene.city_SE3_ego.translation().head<2>();
-  const Eigen::Vector2d lo = ego - Eigen::Vector2d::Constant(range), hi = ego + Eigen::Vector2d::Constant(range);
+  const Eigen::Vector2d lo = ego - Eigen::Vector2d::Constant(range),
+                        hi = ego + Eigen::Vector2d::Constant(range);
   for (const LocalLane& lane : local.lanes) {
     std::vector<CameraTriangle> tris;
     for (const Triangle2& t : triangulate_polygon(lane.lane.polygon()))
@@ -113,7 +116,8 @@ void draw_boundary(Painter& painter, const Polyline3& boundary, LaneMarkType typ
   if (!(polyline_length(line) <= kMaxEntityLengthM)) return;
   std::vector<CameraTriangle> tris;
   for (const MarkStroke& stroke : mark_strokes(type, side)) {
-    const Polyline2 copy = stroke.offset_side == 0 ? line : offset_polyline(line, stroke.offset_side * o.double_line_offset_m);
+    const Polyline2 copy =
+        stroke.offset_side == 0 ? line : offset_polyline(line, stroke.offset_side * o.double_line_offset_m);
     std::vector<Polyline2> pieces;
     if (stroke.pattern == StrokePattern::Solid) {
       pieces.push_back(copy);
@@ -122,15 +126,18 @@ void draw_boundary(Painter& painter, const Polyline3& boundary, LaneMarkType typ
     }
     // Ribbons are already densified along the line; across it they are one line width wide.
     for (const Polyline2& piece : pieces)
-      for (const Triangle2& t : ribbon(piece, o.line_width_m, o.line_step_m)) painter.lifter.add(t, tris, 1e9);
+      for (const Triangle2& t : ribbon(piece, o.line_width_m, o.line_step_m))
+        painter.lifter.add(t, tris, 1e9);
   }
   painter.stats.boundary_px += painter.fill(tris, ego_mark_colour(type));
 }
 
 void draw_lane_boundaries(Painter& painter, const LocalMap& local, const EgoViewOptions& o) {
   for (const LocalLane& lane : local.lanes) {
-    if (lane.render_right) draw_boundary(painter, lane.lane.right_boundary, lane.lane.right_mark, BoundarySide::Right, o);
-    if (lane.render_left) draw_boundary(painter, lane.lane.left_boundary, lane.lane.left_mark, BoundarySide::Left, o);
+    if (lane.render_right)
+      draw_boundary(painter, lane.lane.right_boundary, lane.lane.right_mark, BoundarySide::Right, o);
+    if (lane.render_left)
+      draw_boundary(painter, lane.lane.left_boundary, lane.lane.left_mark, BoundarySide::Left, o);
   }
 }
 
@@ -157,10 +164,14 @@ void draw_crosswalks(Painter& painter, const LocalMap& local, const EgoViewOptio
 
 Rgb ego_mark_colour(LaneMarkType type) {
   switch (mark_color(type)) {
-    case MarkColor::White: return ego_colour::kWhite;
-    case MarkColor::Yellow: return ego_colour::kYellow;
-    case MarkColor::Blue: return ego_colour::kBlue;
-    case MarkColor::Implicit: return ego_colour::kRed;
+    case MarkColor::White:
+      return ego_colour::kWhite;
+    case MarkColor::Yellow:
+      return ego_colour::kYellow;
+    case MarkColor::Blue:
+      return ego_colour::kBlue;
+    case MarkColor::Implicit:
+      return ego_colour::kRed;
   }
   return ego_colour::kRed;
 }
@@ -180,7 +191,8 @@ GroundHeights scene_heights(const EgoViewScene& scene) {
 
 EgoViewRenderer::EgoViewRenderer(EgoViewOptions options) : options_(std::move(options)) {}
 
-cv::Mat EgoViewRenderer::render(const LocalMap& local, const EgoViewScene& scene, EgoRenderStats* stats) const {
+cv::Mat EgoViewRenderer::render(const LocalMap& local, const EgoViewScene& scene,
+                                EgoRenderStats* stats) const {
   EgoCanvas canvas(scene.camera, options_.near_plane_m, occlusion_test(scene, options_));
   const Lifter lifter(scene, options_);
   EgoRenderStats local_stats;

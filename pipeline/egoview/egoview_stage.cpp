@@ -34,7 +34,7 @@ constexpr const char* kNotVisible = "not visible in the ego-view";
 
 struct FrameResult {
   json frame = json::object();
-  json labels;  // null when not labelled
+  json labels;                      // null when not labelled
   std::vector<Perturbation> gated;  // type / ok / reason only, for the yields
   bool rendered = false;
   std::vector<FileDigest> inputs;
@@ -42,9 +42,9 @@ struct FrameResult {
   int maps = 0;
 };
 
-json labels_entry(const AnnotatedLog* log, const IngestShard& shard, const ShardFrame& frame, const EgoFrameInputs& in,
-                  const PinholeCamera& camera, const EgoViewScene& scene, const EgoViewOptions& options,
-                  const GroundRaster* ground, LabelRule rule) {
+json labels_entry(const AnnotatedLog* log, const IngestShard& shard, const ShardFrame& frame,
+                  const EgoFrameInputs& in, const PinholeCamera& camera, const EgoViewScene& scene,
+                  const EgoViewOptions& options, const GroundRaster* ground, LabelRule rule) {
   VisibilityOptions reference;
   reference.ground = ground;
   VisibilityOptions occlusion = reference;
@@ -56,10 +56,10 @@ json labels_entry(const AnnotatedLog* log, const IngestShard& shard, const Shard
     const long col = std::lround(std::floor(ip.u + 0.5)), row = std::lround(std::floor(ip.v + 0.5));
     return test.visible(cam.z(), cam.norm(), cam.norm(), static_cast<int>(col), static_cast<int>(row));
   };
-  const FrameLabel ref = label_frame_ego_view(log, shard.log_id, frame.timestamp_ns, in.city_SE3_ego_image, camera, {},
-                                              reference);
-  const FrameLabel occ = label_frame_ego_view(log, shard.log_id, frame.timestamp_ns, in.city_SE3_ego_image, camera, {},
-                                              occlusion);
+  const FrameLabel ref = label_frame_ego_view(log, shard.log_id, frame.timestamp_ns, in.city_SE3_ego_image,
+                                              camera, {}, reference);
+  const FrameLabel occ = label_frame_ego_view(log, shard.log_id, frame.timestamp_ns, in.city_SE3_ego_image,
+                                              camera, {}, occlusion);
   // The verdict a sample carries (flattened for tbv-shard, as rasterize's labels.json).
   const RuleLabel& verdict = (options.occlusion_aware_labels ? occ : ref).rule(rule);
   return {{"timestamp_ns", frame.timestamp_ns},
@@ -91,8 +91,8 @@ void write_preview(const fs::path& staging_dir, std::int64_t ts, const std::stri
 EgoFrameInputs load_ego_frame(const IngestShard& shard, const ShardFrame& frame, const PinholeCamera& camera,
                               const fs::path& log_dir, std::vector<FileDigest>* digests) {
   EgoFrameInputs in;
-  TBV_CHECK(frame.sweep_index < shard.sweeps.size(), shard.log_id, "frame {} names sweep {} of {}", frame.timestamp_ns,
-            frame.sweep_index, shard.sweeps.size());
+  TBV_CHECK(frame.sweep_index < shard.sweeps.size(), shard.log_id, "frame {} names sweep {} of {}",
+            frame.timestamp_ns, frame.sweep_index, shard.sweeps.size());
   const ShardSweep& sweep = shard.sweeps[frame.sweep_index];
   const auto it = sweep.images.find(camera.name());
   if (it == sweep.images.end() || !it->second) {
@@ -121,7 +121,8 @@ EgoFrameInputs load_ego_frame(const IngestShard& shard, const ShardFrame& frame,
 
 std::string EgoViewStage::description() const {
   return "Renders the map in the front-centre camera with LiDAR-depth occlusion: <ts>.ego_map.png, the gated "
-         "synthetic negatives <ts>.<change>.ego_map.png + sidecars, <ts>.ego_sensor.jpg, yields.json, frames.json "
+         "synthetic negatives <ts>.<change>.ego_map.png + sidecars, <ts>.ego_sensor.jpg, yields.json, "
+         "frames.json "
          "(and labels.json when labels.annotations lists the log).";
 }
 
@@ -145,7 +146,8 @@ StageOutcome EgoViewStage::run(const StageContext& context) {
   GroundRaster ground;
   const bool has_ground = !shard.files.ground_height.empty() && !shard.files.sim2.empty();
   if (has_ground) {
-    const fs::path npy = context.log_dir / shard.files.ground_height, sim2 = context.log_dir / shard.files.sim2;
+    const fs::path npy = context.log_dir / shard.files.ground_height,
+                   sim2 = context.log_dir / shard.files.sim2;
     ground = GroundRaster::load(npy, sim2);
     outcome.inputs.push_back(digest_file(npy, context.log_dir));
     outcome.inputs.push_back(digest_file(sim2, context.log_dir));
@@ -264,17 +266,21 @@ StageOutcome EgoViewStage::run(const StageContext& context) {
     render_ms += r.render_ms;
   }
   write_file_atomic(context.staging_dir / "yields.json", yields.to_json(context.log_id).dump(2) + "\n");
-  write_file_atomic(context.staging_dir / "frames.json",
-                    json{{"format", "tbvgen.egoview_frames/1"}, {"log_id", context.log_id}, {"camera", options.camera},
-                         {"frames", std::move(frames)}}
-                            .dump(2) + "\n");
+  write_file_atomic(context.staging_dir / "frames.json", json{{"format", "tbvgen.egoview_frames/1"},
+                                                              {"log_id", context.log_id},
+                                                              {"camera", options.camera},
+                                                              {"frames", std::move(frames)}}
+                                                                 .dump(2) +
+                                                             "\n");
   const bool labelled = annotated != nullptr;
   if (labelled)
-    write_file_atomic(context.staging_dir / "labels.json",
-                      json{{"format", "tbvgen.egoview_labels/1"}, {"log_id", context.log_id},
-                           {"frames", std::move(labels)}}
-                              .dump(2) + "\n");
-  if (rendered > 0) spdlog::info("{}: ego-view yields over {} frames\n{}", context.log_id, yields.frames(), yields.table());
+    write_file_atomic(
+        context.staging_dir / "labels.json",
+        json{{"format", "tbvgen.egoview_labels/1"}, {"log_id", context.log_id}, {"frames", std::move(labels)}}
+                .dump(2) +
+            "\n");
+  if (rendered > 0)
+    spdlog::info("{}: ego-view yields over {} frames\n{}", context.log_id, yields.frames(), yields.table());
   outcome.summary = yields.summary_json();
   outcome.summary["frames_skipped"] = static_cast<int>(shard.frames.size()) - rendered;
   outcome.summary["labels"] = labelled;

@@ -39,7 +39,9 @@ class EgoViewStage : public Stage {
  public:
   std::string name() const override { return "egoview"; }
   std::string description() const override;
-  std::vector<std::string> config_sections() const override { return {"bev", "perturb", "egoview", "labels"}; }
+  std::vector<std::string> config_sections() const override {
+    return {"bev", "perturb", "egoview", "labels"};
+  }
   std::vector<std::string> upstream_stages() const override { return {"ingest"}; }
   bool needed_for(Viewpoint viewpoint) const override { return includes_egoview(viewpoint); }
   void add_options(CLI::App& app) override;

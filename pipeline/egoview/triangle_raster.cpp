@@ -20,7 +20,9 @@ bool owns_ties(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
   return dy < 0.0 || (dy == 0.0 && dx > 0.0);
 }
 
-bool inside(double e, bool owns) { return e > 0.0 || (e == 0.0 && owns); }
+bool inside(double e, bool owns) {
+  return e > 0.0 || (e == 0.0 && owns);
+}
 
 }  // namespace
 
@@ -43,7 +45,9 @@ std::vector<Eigen::Vector3d> clip_to_near_plane(const CameraTriangle& triangle, 
 }
 
 EgoCanvas::EgoCanvas(const PinholeCamera& camera, double z_near, OcclusionTest occlusion)
-    : camera_(camera), z_near_(z_near), occlusion_(occlusion),
+    : camera_(camera),
+      z_near_(z_near),
+      occlusion_(occlusion),
       image_(camera.height(), camera.width(), CV_8UC3, cv::Scalar(0, 0, 0)) {}
 
 long EgoCanvas::fill(const std::vector<CameraTriangle>& triangles, Rgb colour) {
@@ -94,8 +98,10 @@ long EgoCanvas::fill_projected(const std::array<Eigen::Vector3d, 3>& uvz, double
     std::swap(inv_z[1], inv_z[2]);
     area = -area;
   }
-  const double min_u = std::min({p[0].x(), p[1].x(), p[2].x()}), max_u = std::max({p[0].x(), p[1].x(), p[2].x()});
-  const double min_v = std::min({p[0].y(), p[1].y(), p[2].y()}), max_v = std::max({p[0].y(), p[1].y(), p[2].y()});
+  const double min_u = std::min({p[0].x(), p[1].x(), p[2].x()}),
+               max_u = std::max({p[0].x(), p[1].x(), p[2].x()});
+  const double min_v = std::min({p[0].y(), p[1].y(), p[2].y()}),
+               max_v = std::max({p[0].y(), p[1].y(), p[2].y()});
   const int c0 = static_cast<int>(std::max(0.0, std::ceil(min_u)));
   const int c1 = static_cast<int>(std::min(camera_.width() - 1.0, std::floor(max_u)));
   const int r0 = static_cast<int>(std::max(0.0, std::ceil(min_v)));

@@ -20,8 +20,8 @@ constexpr int kMaxPositionBits = 30;  // Draco rejects more
 
 void check_encodable(const TriangleMesh& mesh, const std::string& where) {
   TBV_CHECK(!mesh.triangles.empty(), where, "cannot encode an empty mesh (no triangles)");
-  TBV_CHECK(mesh.vertices.size() < std::numeric_limits<std::uint32_t>::max(), where, "{} vertices is too many",
-            mesh.vertices.size());
+  TBV_CHECK(mesh.vertices.size() < std::numeric_limits<std::uint32_t>::max(), where,
+            "{} vertices is too many", mesh.vertices.size());
   TBV_CHECK(has_valid_indices(mesh), where, "a triangle refers to a vertex that does not exist");
   for (const Eigen::Vector3d& v : mesh.vertices) {
     // Converting a double beyond the float range to float is undefined behaviour.
@@ -36,7 +36,8 @@ std::unique_ptr<draco::Mesh> to_draco(const TriangleMesh& mesh) {
   const auto n = static_cast<std::uint32_t>(mesh.vertices.size());
   out->set_num_points(n);
   draco::GeometryAttribute position;
-  position.Init(draco::GeometryAttribute::POSITION, nullptr, 3, draco::DT_FLOAT32, false, 3 * sizeof(float), 0);
+  position.Init(draco::GeometryAttribute::POSITION, nullptr, 3, draco::DT_FLOAT32, false, 3 * sizeof(float),
+                0);
   const int id = out->AddAttribute(position, /*identity_mapping=*/true, n);
   draco::PointAttribute* attribute = out->attribute(id);
   for (std::uint32_t i = 0; i < n; ++i) {
@@ -58,7 +59,8 @@ std::unique_ptr<draco::Mesh> decode_to_draco(std::string_view bytes, const std::
   type_buffer.Init(bytes.data(), bytes.size());
   const auto type = draco::Decoder::GetEncodedGeometryType(&type_buffer);
   if (!type.ok()) fail(where, "not a Draco file: {}", type.status().error_msg_string());
-  TBV_CHECK(type.value() == draco::TRIANGULAR_MESH, where, "Draco file holds a point cloud, not a triangle mesh");
+  TBV_CHECK(type.value() == draco::TRIANGULAR_MESH, where,
+            "Draco file holds a point cloud, not a triangle mesh");
 
   draco::DecoderBuffer buffer;
   buffer.Init(bytes.data(), bytes.size());
@@ -86,7 +88,8 @@ std::vector<Eigen::Vector3d> read_vertices(const draco::Mesh& mesh, const std::s
   std::vector<Eigen::Vector3d> vertices(mesh.num_points());
   for (std::uint32_t i = 0; i < mesh.num_points(); ++i) {
     const draco::AttributeValueIndex value = position.mapped_index(draco::PointIndex(i));
-    TBV_CHECK(value.value() < position.size(), where, "point {} maps to missing position {}", i, value.value());
+    TBV_CHECK(value.value() < position.size(), where, "point {} maps to missing position {}", i,
+              value.value());
     float xyz[3];
     TBV_CHECK(position.ConvertValue<float>(value, 3, xyz), where, "cannot read position {}", i);
     vertices[i] = Eigen::Vector3d(xyz[0], xyz[1], xyz[2]);
@@ -100,8 +103,8 @@ std::vector<std::array<std::uint32_t, 3>> read_triangles(const draco::Mesh& mesh
   for (std::uint32_t f = 0; f < mesh.num_faces(); ++f) {
     const draco::Mesh::Face& face = mesh.face(draco::FaceIndex(f));
     for (int k = 0; k < 3; ++k) {
-      TBV_CHECK(face[k].value() < mesh.num_points(), where, "face {} refers to point {} of {}", f, face[k].value(),
-                mesh.num_points());
+      TBV_CHECK(face[k].value() < mesh.num_points(), where, "face {} refers to point {} of {}", f,
+                face[k].value(), mesh.num_points());
       triangles[f][k] = face[k].value();
     }
   }
@@ -139,7 +142,8 @@ int resolve_position_bits(const TriangleMesh& mesh, const DracoOptions& options)
   return draco_position_bits_for(box.isEmpty() ? 0.0 : box.sizes().maxCoeff(), options.max_error_m);
 }
 
-DracoEncoding encode_draco_mesh(const TriangleMesh& mesh, const DracoOptions& options, const std::string& where) {
+DracoEncoding encode_draco_mesh(const TriangleMesh& mesh, const DracoOptions& options,
+                                const std::string& where) {
   check_encodable(mesh, where);
   DracoEncoding encoding;
   encoding.position_bits = resolve_position_bits(mesh, options);
@@ -171,13 +175,16 @@ TriangleMesh decode_draco_mesh(std::string_view bytes, const std::string& where)
 }
 
 double max_vertex_distance(const TriangleMesh& a, const TriangleMesh& b, const std::string& where) {
-  TBV_CHECK(a.vertices.size() == b.vertices.size(), where, "vertex counts differ: {} vs {}", a.vertices.size(),
-            b.vertices.size());
+  TBV_CHECK(a.vertices.size() == b.vertices.size(), where, "vertex counts differ: {} vs {}",
+            a.vertices.size(), b.vertices.size());
   double worst = 0;
-  for (std::size_t i = 0; i < a.vertices.size(); ++i) worst = std::max(worst, (a.vertices[i] - b.vertices[i]).norm());
+  for (std::size_t i = 0; i < a.vertices.size(); ++i)
+    worst = std::max(worst, (a.vertices[i] - b.vertices[i]).norm());
   return worst;
 }
 
-std::string draco_version() { return draco::kDracoVersion; }
+std::string draco_version() {
+  return draco::kDracoVersion;
+}
 
 }  // namespace tbv

@@ -60,7 +60,8 @@ struct DracoEncoding {
 /// Encodes the mesh (positions only). tbv::Error(where, ...) for an empty mesh, a bad index, a
 /// non-finite or out-of-float-range vertex, bad options, or a Draco failure. The same mesh and
 /// options give the same bytes.
-DracoEncoding encode_draco_mesh(const TriangleMesh& mesh, const DracoOptions& options, const std::string& where);
+DracoEncoding encode_draco_mesh(const TriangleMesh& mesh, const DracoOptions& options,
+                                const std::string& where);
 
 /// Decodes a .drc mesh with a 3 x float32 POSITION attribute. tbv::Error(where, ...) on anything
 /// malformed (not Draco, a point cloud, no positions, non-finite values, bad indices).

@@ -17,8 +17,19 @@
 namespace tbv::feather {
 
 enum class Type : std::uint8_t {
-  Int8, Int16, Int32, Int64, UInt8, UInt16, UInt32, UInt64,
-  Float16, Float32, Float64, Bool, Utf8
+  Int8,
+  Int16,
+  Int32,
+  Int64,
+  UInt8,
+  UInt16,
+  UInt32,
+  UInt64,
+  Float16,
+  Float32,
+  Float64,
+  Bool,
+  Utf8
 };
 /// "int64", "float16", "utf8", ...
 std::string_view type_name(Type type);
@@ -30,17 +41,28 @@ namespace detail {
 /// Float16 bit patterns and uint8_t also views Bool bytes; other types have no alternative.
 template <typename T>
 constexpr std::pair<Type, Type> storage_types() {
-  if constexpr (std::is_same_v<T, std::int8_t>) return {Type::Int8, Type::Int8};
-  else if constexpr (std::is_same_v<T, std::int16_t>) return {Type::Int16, Type::Int16};
-  else if constexpr (std::is_same_v<T, std::int32_t>) return {Type::Int32, Type::Int32};
-  else if constexpr (std::is_same_v<T, std::int64_t>) return {Type::Int64, Type::Int64};
-  else if constexpr (std::is_same_v<T, std::uint8_t>) return {Type::UInt8, Type::Bool};
-  else if constexpr (std::is_same_v<T, std::uint16_t>) return {Type::UInt16, Type::Float16};
-  else if constexpr (std::is_same_v<T, std::uint32_t>) return {Type::UInt32, Type::UInt32};
-  else if constexpr (std::is_same_v<T, std::uint64_t>) return {Type::UInt64, Type::UInt64};
-  else if constexpr (std::is_same_v<T, float>) return {Type::Float32, Type::Float32};
-  else if constexpr (std::is_same_v<T, double>) return {Type::Float64, Type::Float64};
-  else static_assert(sizeof(T) == 0, "no Feather column stores this C++ type");
+  if constexpr (std::is_same_v<T, std::int8_t>)
+    return {Type::Int8, Type::Int8};
+  else if constexpr (std::is_same_v<T, std::int16_t>)
+    return {Type::Int16, Type::Int16};
+  else if constexpr (std::is_same_v<T, std::int32_t>)
+    return {Type::Int32, Type::Int32};
+  else if constexpr (std::is_same_v<T, std::int64_t>)
+    return {Type::Int64, Type::Int64};
+  else if constexpr (std::is_same_v<T, std::uint8_t>)
+    return {Type::UInt8, Type::Bool};
+  else if constexpr (std::is_same_v<T, std::uint16_t>)
+    return {Type::UInt16, Type::Float16};
+  else if constexpr (std::is_same_v<T, std::uint32_t>)
+    return {Type::UInt32, Type::UInt32};
+  else if constexpr (std::is_same_v<T, std::uint64_t>)
+    return {Type::UInt64, Type::UInt64};
+  else if constexpr (std::is_same_v<T, float>)
+    return {Type::Float32, Type::Float32};
+  else if constexpr (std::is_same_v<T, double>)
+    return {Type::Float64, Type::Float64};
+  else
+    static_assert(sizeof(T) == 0, "no Feather column stores this C++ type");
 }
 }  // namespace detail
 
@@ -107,10 +129,10 @@ class Column {
   std::string name_;
   Type type_ = Type::Int64;
   std::size_t rows_ = 0;
-  std::vector<std::uint8_t> data_;      // fixed-width values, or Utf8 characters
-  std::vector<std::int32_t> offsets_;   // Utf8 only: rows + 1 entries
-  std::vector<bool> validity_;          // empty = all valid
-  std::string source_;                  // file the column was read from (for error messages)
+  std::vector<std::uint8_t> data_;     // fixed-width values, or Utf8 characters
+  std::vector<std::int32_t> offsets_;  // Utf8 only: rows + 1 entries
+  std::vector<bool> validity_;         // empty = all valid
+  std::string source_;                 // file the column was read from (for error messages)
 
   void check_access(std::pair<Type, Type> accepted) const;
 };
@@ -145,7 +167,9 @@ class Table {
   /// Typed access by name, with a clear error on a missing column or a wrong type
   /// ("column 'x' has type float16, expected int64").
   template <typename T>
-  std::span<const T> values(std::string_view name) const { return column_of(name, type_for<T>()).template values<T>(); }
+  std::span<const T> values(std::string_view name) const {
+    return column_of(name, type_for<T>()).template values<T>();
+  }
   /// Numeric column as doubles / floats, whatever its numeric type.
   std::vector<double> doubles(std::string_view name) const { return column(name).to_doubles(); }
   std::vector<float> floats(std::string_view name) const { return column(name).to_floats(); }
@@ -157,7 +181,9 @@ class Table {
   // --- building ---
   /// Adds a column; all columns must have the same number of rows.
   void add_column(Column column);
-  void add_metadata(std::string key, std::string value) { metadata_.emplace_back(std::move(key), std::move(value)); }
+  void add_metadata(std::string key, std::string value) {
+    metadata_.emplace_back(std::move(key), std::move(value));
+  }
 
  private:
   friend class TableReaderImpl;
@@ -166,8 +192,10 @@ class Table {
   template <typename T>
   static std::optional<Type> type_for() {
     constexpr auto types = detail::storage_types<T>();
-    if constexpr (types.first != types.second) return std::nullopt;
-    else return types.first;
+    if constexpr (types.first != types.second)
+      return std::nullopt;
+    else
+      return types.first;
   }
   const Column& column_of(std::string_view name, std::optional<Type> expected) const;
   std::vector<Column> columns_;

@@ -10,30 +10,56 @@ namespace tbv::feather {
 
 std::string_view type_name(Type type) {
   switch (type) {
-    case Type::Int8: return "int8";
-    case Type::Int16: return "int16";
-    case Type::Int32: return "int32";
-    case Type::Int64: return "int64";
-    case Type::UInt8: return "uint8";
-    case Type::UInt16: return "uint16";
-    case Type::UInt32: return "uint32";
-    case Type::UInt64: return "uint64";
-    case Type::Float16: return "float16";
-    case Type::Float32: return "float32";
-    case Type::Float64: return "float64";
-    case Type::Bool: return "bool";
-    case Type::Utf8: return "utf8";
+    case Type::Int8:
+      return "int8";
+    case Type::Int16:
+      return "int16";
+    case Type::Int32:
+      return "int32";
+    case Type::Int64:
+      return "int64";
+    case Type::UInt8:
+      return "uint8";
+    case Type::UInt16:
+      return "uint16";
+    case Type::UInt32:
+      return "uint32";
+    case Type::UInt64:
+      return "uint64";
+    case Type::Float16:
+      return "float16";
+    case Type::Float32:
+      return "float32";
+    case Type::Float64:
+      return "float64";
+    case Type::Bool:
+      return "bool";
+    case Type::Utf8:
+      return "utf8";
   }
   return "unknown";
 }
 
 std::size_t type_width(Type type) {
   switch (type) {
-    case Type::Int8: case Type::UInt8: case Type::Bool: return 1;
-    case Type::Int16: case Type::UInt16: case Type::Float16: return 2;
-    case Type::Int32: case Type::UInt32: case Type::Float32: return 4;
-    case Type::Int64: case Type::UInt64: case Type::Float64: return 8;
-    case Type::Utf8: return 0;
+    case Type::Int8:
+    case Type::UInt8:
+    case Type::Bool:
+      return 1;
+    case Type::Int16:
+    case Type::UInt16:
+    case Type::Float16:
+      return 2;
+    case Type::Int32:
+    case Type::UInt32:
+    case Type::Float32:
+      return 4;
+    case Type::Int64:
+    case Type::UInt64:
+    case Type::Float64:
+      return 8;
+    case Type::Utf8:
+      return 0;
   }
   return 0;
 }
@@ -70,7 +96,7 @@ std::uint16_t float_to_half(float value) {
   if (magnitude > 0x7f800000u)  // NaN: keep it a (quiet) NaN, keep the top payload bits
     return static_cast<std::uint16_t>(sign | 0x7e00u | ((magnitude >> 13) & 0x3ffu));
   if (magnitude >= 0x477ff000u) return sign | 0x7c00u;  // >= 65520 rounds to infinity
-  if (magnitude < 0x38800000u) {                         // below 2^-14: half subnormal or zero
+  if (magnitude < 0x38800000u) {                        // below 2^-14: half subnormal or zero
     const std::uint32_t exponent = magnitude >> 23;
     if (exponent < 102) return sign;  // below 2^-25 (ties at 2^-25 also go to even zero)
     const std::uint32_t mantissa = (magnitude & 0x7fffffu) | 0x800000u;
@@ -108,29 +134,50 @@ std::vector<Out> convert_all(const std::string& where, const std::string& name, 
     for (std::size_t i = 0; i < rows; ++i) out[i] = static_cast<Out>(load<T>(p + i * sizeof(T)));
   };
   switch (type) {
-    case Type::Int8: each(static_cast<std::int8_t*>(nullptr)); break;
-    case Type::Int16: each(static_cast<std::int16_t*>(nullptr)); break;
-    case Type::Int32: each(static_cast<std::int32_t*>(nullptr)); break;
-    case Type::Int64: each(static_cast<std::int64_t*>(nullptr)); break;
-    case Type::UInt8: case Type::Bool: each(static_cast<std::uint8_t*>(nullptr)); break;
-    case Type::UInt16: each(static_cast<std::uint16_t*>(nullptr)); break;
-    case Type::UInt32: each(static_cast<std::uint32_t*>(nullptr)); break;
-    case Type::UInt64: each(static_cast<std::uint64_t*>(nullptr)); break;
-    case Type::Float32: each(static_cast<float*>(nullptr)); break;
-    case Type::Float64: each(static_cast<double*>(nullptr)); break;
+    case Type::Int8:
+      each(static_cast<std::int8_t*>(nullptr));
+      break;
+    case Type::Int16:
+      each(static_cast<std::int16_t*>(nullptr));
+      break;
+    case Type::Int32:
+      each(static_cast<std::int32_t*>(nullptr));
+      break;
+    case Type::Int64:
+      each(static_cast<std::int64_t*>(nullptr));
+      break;
+    case Type::UInt8:
+    case Type::Bool:
+      each(static_cast<std::uint8_t*>(nullptr));
+      break;
+    case Type::UInt16:
+      each(static_cast<std::uint16_t*>(nullptr));
+      break;
+    case Type::UInt32:
+      each(static_cast<std::uint32_t*>(nullptr));
+      break;
+    case Type::UInt64:
+      each(static_cast<std::uint64_t*>(nullptr));
+      break;
+    case Type::Float32:
+      each(static_cast<float*>(nullptr));
+      break;
+    case Type::Float64:
+      each(static_cast<double*>(nullptr));
+      break;
     case Type::Float16:
       for (std::size_t i = 0; i < rows; ++i)
         out[i] = static_cast<Out>(half_to_float(load<std::uint16_t>(p + 2 * i)));
       break;
-    case Type::Utf8: fail(where, "column '{}' has type utf8, expected a numeric type", name);
+    case Type::Utf8:
+      fail(where, "column '{}' has type utf8, expected a numeric type", name);
   }
   return out;
 }
 }  // namespace
 
 bool Column::is_valid(std::size_t row) const {
-  TBV_CHECK(row < rows_, source_, "row {} out of range for column '{}' ({} rows)", row, name_,
-            rows_);
+  TBV_CHECK(row < rows_, source_, "row {} out of range for column '{}' ({} rows)", row, name_, rows_);
   return validity_.empty() || validity_[row];
 }
 
@@ -141,8 +188,7 @@ std::size_t Column::null_count() const {
 void Column::check_access(std::pair<Type, Type> accepted) const {
   if (type_ == accepted.first || type_ == accepted.second) return;
   if (accepted.first == accepted.second)
-    fail(source_, "column '{}' has type {}, expected {}", name_, type_name(type_),
-         type_name(accepted.first));
+    fail(source_, "column '{}' has type {}, expected {}", name_, type_name(type_), type_name(accepted.first));
   fail(source_, "column '{}' has type {}, expected {} or {}", name_, type_name(type_),
        type_name(accepted.first), type_name(accepted.second));
 }
@@ -156,18 +202,15 @@ std::vector<float> Column::to_floats() const {
 }
 
 std::string_view Column::string_at(std::size_t row) const {
-  TBV_CHECK(type_ == Type::Utf8, source_, "column '{}' has type {}, expected utf8", name_,
-            type_name(type_));
-  TBV_CHECK(row < rows_, source_, "row {} out of range for column '{}' ({} rows)", row, name_,
-            rows_);
+  TBV_CHECK(type_ == Type::Utf8, source_, "column '{}' has type {}, expected utf8", name_, type_name(type_));
+  TBV_CHECK(row < rows_, source_, "row {} out of range for column '{}' ({} rows)", row, name_, rows_);
   const auto begin = static_cast<std::size_t>(offsets_[row]);
   const auto end = static_cast<std::size_t>(offsets_[row + 1]);
   return {reinterpret_cast<const char*>(data_.data()) + begin, end - begin};
 }
 
 std::vector<std::string> Column::strings() const {
-  TBV_CHECK(type_ == Type::Utf8, source_, "column '{}' has type {}, expected utf8", name_,
-            type_name(type_));
+  TBV_CHECK(type_ == Type::Utf8, source_, "column '{}' has type {}, expected utf8", name_, type_name(type_));
   std::vector<std::string> out;
   out.reserve(rows_);
   for (std::size_t i = 0; i < rows_; ++i) out.emplace_back(string_at(i));
@@ -227,8 +270,8 @@ Column Column::utf8(std::string name, std::span<const std::string> v) {
   std::size_t total = 0;
   for (const auto& s : v) {
     total += s.size();
-    TBV_CHECK(total <= static_cast<std::size_t>(INT32_MAX), "", "utf8 column '{}' exceeds 2 GiB of characters",
-              column.name_);
+    TBV_CHECK(total <= static_cast<std::size_t>(INT32_MAX), "",
+              "utf8 column '{}' exceeds 2 GiB of characters", column.name_);
     column.offsets_.push_back(static_cast<std::int32_t>(total));
   }
   column.data_.reserve(total);
@@ -238,7 +281,8 @@ Column Column::utf8(std::string name, std::span<const std::string> v) {
 
 Column Column::from_raw(std::string name, Type type, std::size_t rows, std::vector<std::uint8_t> data,
                         std::vector<bool> validity) {
-  TBV_CHECK(type != Type::Utf8, "", "column '{}': from_raw cannot build utf8 columns (use Column::utf8)", name);
+  TBV_CHECK(type != Type::Utf8, "", "column '{}': from_raw cannot build utf8 columns (use Column::utf8)",
+            name);
   TBV_CHECK(data.size() == rows * type_width(type), "", "column '{}': {} bytes for {} rows of {}", name,
             data.size(), rows, type_name(type));
   if (type == Type::Bool)

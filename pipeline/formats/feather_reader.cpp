@@ -31,10 +31,13 @@ constexpr std::int16_t kMaxMetadataVersion = 4;
 
 // Arrow Type union tags (Schema.fbs), named in errors about unsupported columns.
 constexpr std::array<std::string_view, 27> kTypeTagNames = {
-    "NONE", "Null", "Int", "FloatingPoint", "Binary", "Utf8", "Bool", "Decimal", "Date",
-    "Time", "Timestamp", "Interval", "List", "Struct_", "Union", "FixedSizeBinary",
-    "FixedSizeList", "Map", "Duration", "LargeBinary", "LargeUtf8", "LargeList",
-    "RunEndEncoded", "BinaryView", "Utf8View", "ListView", "LargeListView"};
+    "NONE",          "Null",      "Int",           "FloatingPoint",
+    "Binary",        "Utf8",      "Bool",          "Decimal",
+    "Date",          "Time",      "Timestamp",     "Interval",
+    "List",          "Struct_",   "Union",         "FixedSizeBinary",
+    "FixedSizeList", "Map",       "Duration",      "LargeBinary",
+    "LargeUtf8",     "LargeList", "RunEndEncoded", "BinaryView",
+    "Utf8View",      "ListView",  "LargeListView"};
 enum TypeTag : std::uint8_t { kTagInt = 2, kTagFloatingPoint = 3, kTagUtf8 = 5, kTagBool = 6 };
 enum HeaderTag : std::uint8_t { kHeaderRecordBatch = 3 };
 enum CodecTag : std::int8_t { kCodecLz4Frame = 0, kCodecZstd = 1 };
@@ -190,9 +193,12 @@ struct StoredBuffer {
 // bytes per input byte; a zstd RLE block yields at most 128 KiB from 4 bytes.
 std::size_t max_decoded_size(Storage storage, std::size_t payload) {
   switch (storage) {
-    case Storage::Raw: return payload;
-    case Storage::Lz4Frame: return payload * 256 + 65536;
-    case Storage::Zstd: return payload * 32768 + 131072;
+    case Storage::Raw:
+      return payload;
+    case Storage::Lz4Frame:
+      return payload * 256 + 65536;
+    case Storage::Zstd:
+      return payload * 32768 + 131072;
   }
   return 0;
 }
@@ -222,9 +228,13 @@ struct ZstdDeleter {
   void operator()(ZSTD_DCtx* ctx) const { ZSTD_freeDCtx(ctx); }
 };
 
-std::size_t bitmap_bytes(std::size_t rows) { return (rows + 7) / 8; }
+std::size_t bitmap_bytes(std::size_t rows) {
+  return (rows + 7) / 8;
+}
 
-bool bit_at(const std::uint8_t* bits, std::size_t i) { return (bits[i >> 3] >> (i & 7)) & 1u; }
+bool bit_at(const std::uint8_t* bits, std::size_t i) {
+  return (bits[i >> 3] >> (i & 7)) & 1u;
+}
 
 }  // namespace
 
@@ -248,8 +258,9 @@ class TableReaderImpl {
   void read_schema(const FlatTable& schema, Table& table);
   FieldInfo read_field(const FlatTable& field) const;
   BatchPlan plan_batch(const Block& block, std::size_t index) const;
-  StoredBuffer stored_buffer(std::span<const std::uint8_t> body, const FlatBuffer& meta, const FlatVector& buffers,
-                             std::size_t index, std::optional<Storage> codec, const std::string& what) const;
+  StoredBuffer stored_buffer(std::span<const std::uint8_t> body, const FlatBuffer& meta,
+                             const FlatVector& buffers, std::size_t index, std::optional<Storage> codec,
+                             const std::string& what) const;
   void check_field_sizes(const FieldPlan& plan, Type type, std::size_t rows, const std::string& what) const;
   void decode_batch(const BatchPlan& batch, std::size_t row0, std::size_t index, Table& table);
   void decode_validity(const FieldPlan& plan, std::size_t row0, std::size_t rows, Column& column,
@@ -314,8 +325,10 @@ Table TableReaderImpl::read() {
   // Pass 2: decode into contiguous storage.
   for (auto& column : table.columns_) {
     column.rows_ = total_rows;
-    if (column.type_ == Type::Utf8) column.offsets_.reserve(total_rows + 1);
-    else column.data_.resize(total_rows * type_width(column.type_));
+    if (column.type_ == Type::Utf8)
+      column.offsets_.reserve(total_rows + 1);
+    else
+      column.data_.resize(total_rows * type_width(column.type_));
   }
   std::size_t row0 = 0;
   for (std::size_t i = 0; i < batches.size(); ++i) {
@@ -342,7 +355,8 @@ void TableReaderImpl::read_schema(const FlatTable& schema, Table& table) {
   const FlatVector metadata = schema.vector(2, 4);
   for (std::size_t i = 0; i < metadata.count; ++i) {
     const FlatTable kv = schema.table_element(metadata, i);
-    table.metadata_.emplace_back(std::string(kv.string(0).value_or("")), std::string(kv.string(1).value_or("")));
+    table.metadata_.emplace_back(std::string(kv.string(0).value_or("")),
+                                 std::string(kv.string(1).value_or("")));
   }
 }
 
@@ -350,7 +364,8 @@ FieldInfo TableReaderImpl::read_field(const FlatTable& field) const {
   FieldInfo info{std::string(field.string(0).value_or("")), Type::Int64};
   const auto tag = field.scalar<std::uint8_t>(2, 0);
   const auto type = field.table(3);
-  TBV_CHECK(!field.table(4).has_value(), where_, "column '{}' is dictionary-encoded (not supported)", info.name);
+  TBV_CHECK(!field.table(4).has_value(), where_, "column '{}' is dictionary-encoded (not supported)",
+            info.name);
   auto unsupported = [&]() {
     const std::string_view tag_name = tag < kTypeTagNames.size() ? kTypeTagNames[tag] : "unknown";
     fail(where_, "column '{}' has unsupported Arrow type {} (type tag {})", info.name, tag_name, tag);
@@ -364,20 +379,36 @@ FieldInfo TableReaderImpl::read_field(const FlatTable& field) const {
     const auto bits = type->scalar<std::int32_t>(0, 0);
     const bool is_signed = type->scalar<std::uint8_t>(1, 0) != 0;  // absent = unsigned
     switch (bits) {
-      case 8: info.type = is_signed ? Type::Int8 : Type::UInt8; break;
-      case 16: info.type = is_signed ? Type::Int16 : Type::UInt16; break;
-      case 32: info.type = is_signed ? Type::Int32 : Type::UInt32; break;
-      case 64: info.type = is_signed ? Type::Int64 : Type::UInt64; break;
-      default: fail(where_, "column '{}' has an Int type of {} bits", info.name, bits);
+      case 8:
+        info.type = is_signed ? Type::Int8 : Type::UInt8;
+        break;
+      case 16:
+        info.type = is_signed ? Type::Int16 : Type::UInt16;
+        break;
+      case 32:
+        info.type = is_signed ? Type::Int32 : Type::UInt32;
+        break;
+      case 64:
+        info.type = is_signed ? Type::Int64 : Type::UInt64;
+        break;
+      default:
+        fail(where_, "column '{}' has an Int type of {} bits", info.name, bits);
     }
   }
   if (tag == kTagFloatingPoint) {
     TBV_CHECK(type.has_value(), where_, "corrupt schema: column '{}' has no FloatingPoint table", info.name);
     switch (type->scalar<std::int16_t>(0, 0)) {  // absent = HALF
-      case 0: info.type = Type::Float16; break;
-      case 1: info.type = Type::Float32; break;
-      case 2: info.type = Type::Float64; break;
-      default: fail(where_, "column '{}' has an unknown floating-point precision", info.name);
+      case 0:
+        info.type = Type::Float16;
+        break;
+      case 1:
+        info.type = Type::Float32;
+        break;
+      case 2:
+        info.type = Type::Float64;
+        break;
+      default:
+        fail(where_, "column '{}' has an unknown floating-point precision", info.name);
     }
   }
   return info;
@@ -388,7 +419,8 @@ BatchPlan TableReaderImpl::plan_batch(const Block& block, std::size_t index) con
   const std::string what = fmt::format("record batch {}", index);
   auto corrupt = [&](const std::string& detail) -> void { fail(where_, "corrupt {}: {}", what, detail); };
 
-  if (block.offset < 8 || static_cast<std::uint64_t>(block.offset) + 8 > limit) corrupt("offset out of range");
+  if (block.offset < 8 || static_cast<std::uint64_t>(block.offset) + 8 > limit)
+    corrupt("offset out of range");
   const auto start = static_cast<std::size_t>(block.offset);
   std::size_t prefix = 8;
   auto meta_length = load_le<std::int32_t>(bytes_.data() + start + 4);
@@ -443,13 +475,16 @@ BatchPlan TableReaderImpl::plan_batch(const Block& block, std::size_t index) con
     const std::uint8_t* node = meta.data() + nodes.data + 16 * f;
     const auto length = load_le<std::int64_t>(node);
     const auto nulls = load_le<std::int64_t>(node + 8);
-    if (length != rows) corrupt(fmt::format("column '{}' has {} rows, the batch {}", fields_[f].name, length, rows));
-    if (nulls < 0 || nulls > rows) corrupt(fmt::format("column '{}' has null count {}", fields_[f].name, nulls));
+    if (length != rows)
+      corrupt(fmt::format("column '{}' has {} rows, the batch {}", fields_[f].name, length, rows));
+    if (nulls < 0 || nulls > rows)
+      corrupt(fmt::format("column '{}' has null count {}", fields_[f].name, nulls));
     FieldPlan field;
     field.null_count = static_cast<std::size_t>(nulls);
     field.validity = stored_buffer(body, meta, buffers, next_buffer++, codec, field_what);
     field.values = stored_buffer(body, meta, buffers, next_buffer++, codec, field_what);
-    if (fields_[f].type == Type::Utf8) field.chars = stored_buffer(body, meta, buffers, next_buffer++, codec, field_what);
+    if (fields_[f].type == Type::Utf8)
+      field.chars = stored_buffer(body, meta, buffers, next_buffer++, codec, field_what);
     check_field_sizes(field, fields_[f].type, plan.rows, field_what);
     plan.fields.push_back(field);
   }
@@ -464,8 +499,8 @@ StoredBuffer TableReaderImpl::stored_buffer(std::span<const std::uint8_t> body, 
   const auto length = load_le<std::int64_t>(entry + 8);
   TBV_CHECK(offset >= 0 && length >= 0 && static_cast<std::uint64_t>(offset) <= body.size() &&
                 static_cast<std::uint64_t>(length) <= body.size() - static_cast<std::uint64_t>(offset),
-            where_, "corrupt {}: buffer {} (offset {}, length {}) lies outside the {}-byte body", what, index, offset,
-            length, body.size());
+            where_, "corrupt {}: buffer {} (offset {}, length {}) lies outside the {}-byte body", what, index,
+            offset, length, body.size());
   StoredBuffer buffer;
   buffer.payload = body.data() + offset;
   buffer.payload_size = static_cast<std::size_t>(length);
@@ -491,9 +526,11 @@ StoredBuffer TableReaderImpl::stored_buffer(std::span<const std::uint8_t> body, 
   if (*codec == Storage::Zstd) {
     // zstd frames usually state their size; check it before allocating anything.
     const auto stated = ZSTD_getFrameContentSize(buffer.payload, buffer.payload_size);
-    TBV_CHECK(stated != ZSTD_CONTENTSIZE_ERROR, where_, "corrupt {}: buffer {} is not a zstd frame", what, index);
+    TBV_CHECK(stated != ZSTD_CONTENTSIZE_ERROR, where_, "corrupt {}: buffer {} is not a zstd frame", what,
+              index);
     TBV_CHECK(stated == ZSTD_CONTENTSIZE_UNKNOWN || stated == static_cast<std::uint64_t>(decoded), where_,
-              "corrupt {}: buffer {} holds a zstd frame of {} bytes, expected {}", what, index, stated, decoded);
+              "corrupt {}: buffer {} holds a zstd frame of {} bytes, expected {}", what, index, stated,
+              decoded);
   }
   return buffer;
 }
@@ -502,18 +539,22 @@ void TableReaderImpl::check_field_sizes(const FieldPlan& plan, Type type, std::s
                                         const std::string& what) const {
   if (rows == 0) return;
   auto need = [&](const StoredBuffer& buffer, std::size_t bytes, std::string_view name) {
-    TBV_CHECK(buffer.decoded_size >= bytes, where_, "corrupt {}: {} buffer has {} bytes, {} rows need {}", what,
-              name, buffer.decoded_size, rows, bytes);
+    TBV_CHECK(buffer.decoded_size >= bytes, where_, "corrupt {}: {} buffer has {} bytes, {} rows need {}",
+              what, name, buffer.decoded_size, rows, bytes);
   };
   if (plan.validity.decoded_size > 0) need(plan.validity, bitmap_bytes(rows), "validity");
   TBV_CHECK(plan.null_count == 0 || plan.validity.decoded_size > 0, where_,
             "corrupt {}: {} nulls but no validity bitmap", what, plan.null_count);
-  if (type == Type::Utf8) need(plan.values, (rows + 1) * 4, "offsets");
-  else if (type == Type::Bool) need(plan.values, bitmap_bytes(rows), "bool");
-  else need(plan.values, rows * type_width(type), "values");
+  if (type == Type::Utf8)
+    need(plan.values, (rows + 1) * 4, "offsets");
+  else if (type == Type::Bool)
+    need(plan.values, bitmap_bytes(rows), "bool");
+  else
+    need(plan.values, rows * type_width(type), "values");
 }
 
-void TableReaderImpl::decode_batch(const BatchPlan& batch, std::size_t row0, std::size_t index, Table& table) {
+void TableReaderImpl::decode_batch(const BatchPlan& batch, std::size_t row0, std::size_t index,
+                                   Table& table) {
   if (batch.rows == 0) return;
   for (std::size_t f = 0; f < fields_.size(); ++f) {
     const FieldPlan& plan = batch.fields[f];
@@ -534,23 +575,24 @@ void TableReaderImpl::decode_batch(const BatchPlan& batch, std::size_t row0, std
   }
 }
 
-void TableReaderImpl::decode_validity(const FieldPlan& plan, std::size_t row0, std::size_t rows, Column& column,
-                                      const std::string& what) {
+void TableReaderImpl::decode_validity(const FieldPlan& plan, std::size_t row0, std::size_t rows,
+                                      Column& column, const std::string& what) {
   if (!column.validity_.empty()) column.validity_.resize(row0, true);  // earlier batches without nulls
   if (plan.validity.decoded_size == 0) return;
   std::vector<std::uint8_t> bits(bitmap_bytes(rows));
   decode(plan.validity, bits.data(), bits.size(), what);
   std::size_t nulls = 0;
   for (std::size_t i = 0; i < rows; ++i) nulls += bit_at(bits.data(), i) ? 0 : 1;
-  TBV_CHECK(nulls == plan.null_count, where_, "corrupt {}: null count {} but the validity bitmap has {} nulls",
-            what, plan.null_count, nulls);
+  TBV_CHECK(nulls == plan.null_count, where_,
+            "corrupt {}: null count {} but the validity bitmap has {} nulls", what, plan.null_count, nulls);
   if (nulls == 0) return;
   column.validity_.resize(row0, true);
   column.validity_.reserve(row0 + rows);
   for (std::size_t i = 0; i < rows; ++i) column.validity_.push_back(bit_at(bits.data(), i));
 }
 
-void TableReaderImpl::decode_utf8(const FieldPlan& plan, std::size_t rows, Column& column, const std::string& what) {
+void TableReaderImpl::decode_utf8(const FieldPlan& plan, std::size_t rows, Column& column,
+                                  const std::string& what) {
   std::vector<std::int32_t> offsets(rows + 1);
   decode(plan.values, reinterpret_cast<std::uint8_t*>(offsets.data()), offsets.size() * 4, what);
   TBV_CHECK(offsets[0] >= 0, where_, "corrupt {}: first string offset {}", what, offsets[0]);
@@ -584,8 +626,10 @@ void TableReaderImpl::decode(const StoredBuffer& buffer, std::uint8_t* dst, std:
     scratch_.resize(buffer.decoded_size);
     out = scratch_.data();
   }
-  if (buffer.storage == Storage::Lz4Frame) decompress_lz4(buffer, out, what);
-  else decompress_zstd(buffer, out, what);
+  if (buffer.storage == Storage::Lz4Frame)
+    decompress_lz4(buffer, out, what);
+  else
+    decompress_zstd(buffer, out, what);
   if (out != dst) std::memcpy(dst, out, needed);
 }
 
@@ -621,7 +665,8 @@ void TableReaderImpl::decompress_lz4(const StoredBuffer& buffer, std::uint8_t* d
             produced, buffer.decoded_size);
 }
 
-void TableReaderImpl::decompress_zstd(const StoredBuffer& buffer, std::uint8_t* dst, const std::string& what) {
+void TableReaderImpl::decompress_zstd(const StoredBuffer& buffer, std::uint8_t* dst,
+                                      const std::string& what) {
   if (!zstd_) {
     zstd_.reset(ZSTD_createDCtx());
     TBV_CHECK(zstd_ != nullptr, where_, "cannot create a zstd decompression context");
@@ -629,8 +674,8 @@ void TableReaderImpl::decompress_zstd(const StoredBuffer& buffer, std::uint8_t* 
   const std::size_t result =
       ZSTD_decompressDCtx(zstd_.get(), dst, buffer.decoded_size, buffer.payload, buffer.payload_size);
   TBV_CHECK(!ZSTD_isError(result), where_, "corrupt {}: zstd frame: {}", what, ZSTD_getErrorName(result));
-  TBV_CHECK(result == buffer.decoded_size, where_, "corrupt {}: zstd frame gave {} bytes, expected {}", what, result,
-            buffer.decoded_size);
+  TBV_CHECK(result == buffer.decoded_size, where_, "corrupt {}: zstd frame gave {} bytes, expected {}", what,
+            result, buffer.decoded_size);
 }
 
 Table Table::read_bytes(std::string_view bytes, const std::string& where) {

@@ -29,7 +29,9 @@ constexpr std::int32_t kZstdLevel = 1;
 enum : std::uint8_t { kHeaderSchema = 1, kHeaderRecordBatch = 3 };
 enum : std::uint8_t { kTagInt = 2, kTagFloatingPoint = 3, kTagUtf8 = 5, kTagBool = 6 };
 
-std::size_t align_up(std::size_t n, std::size_t alignment) { return (n + alignment - 1) / alignment * alignment; }
+std::size_t align_up(std::size_t n, std::size_t alignment) {
+  return (n + alignment - 1) / alignment * alignment;
+}
 
 template <typename T>
 void append_le(std::string& out, T value) {
@@ -53,11 +55,11 @@ struct FbObject {
     std::size_t size;
   };
   Kind kind = Kind::Table;
-  std::vector<Scalar> scalars;     // Table
-  std::vector<FbObject> items;     // Table: children; TableVector: elements
-  std::vector<int> item_slots;     // Table: the slot of each child
-  std::string bytes;               // String: characters; StructVector: the packed structs
-  std::size_t count = 0;           // StructVector
+  std::vector<Scalar> scalars;  // Table
+  std::vector<FbObject> items;  // Table: children; TableVector: elements
+  std::vector<int> item_slots;  // Table: the slot of each child
+  std::string bytes;            // String: characters; StructVector: the packed structs
+  std::size_t count = 0;        // StructVector
   std::size_t struct_alignment = 1;
 
   template <typename T>
@@ -121,10 +123,14 @@ class FbSerializer {
 
   std::size_t write(const FbObject& o) {
     switch (o.kind) {
-      case FbObject::Kind::Table: return write_table(o);
-      case FbObject::Kind::String: return write_string(o);
-      case FbObject::Kind::TableVector: return write_table_vector(o);
-      case FbObject::Kind::StructVector: return write_struct_vector(o);
+      case FbObject::Kind::Table:
+        return write_table(o);
+      case FbObject::Kind::String:
+        return write_string(o);
+      case FbObject::Kind::TableVector:
+        return write_table_vector(o);
+      case FbObject::Kind::StructVector:
+        return write_struct_vector(o);
     }
     return 0;
   }
@@ -138,10 +144,12 @@ class FbSerializer {
       bool is_child;
     };
     std::vector<Placed> placed;
-    for (std::size_t i = 0; i < o.scalars.size(); ++i) placed.push_back({o.scalars[i].slot, o.scalars[i].size, 0, i, false});
+    for (std::size_t i = 0; i < o.scalars.size(); ++i)
+      placed.push_back({o.scalars[i].slot, o.scalars[i].size, 0, i, false});
     for (std::size_t i = 0; i < o.items.size(); ++i) placed.push_back({o.item_slots[i], 4, 0, i, true});
     // Largest first keeps padding small; the table start is aligned to the largest field.
-    std::stable_sort(placed.begin(), placed.end(), [](const Placed& a, const Placed& b) { return a.size > b.size; });
+    std::stable_sort(placed.begin(), placed.end(),
+                     [](const Placed& a, const Placed& b) { return a.size > b.size; });
     std::size_t inline_size = 4;  // the soffset to the vtable
     std::size_t table_alignment = 4;
     int slots = 0;
@@ -156,7 +164,8 @@ class FbSerializer {
     pad_to(2);
     const std::size_t vtable = out_.size();
     std::vector<std::uint16_t> entries(static_cast<std::size_t>(slots), 0);
-    for (const auto& p : placed) entries[static_cast<std::size_t>(p.slot)] = static_cast<std::uint16_t>(p.offset);
+    for (const auto& p : placed)
+      entries[static_cast<std::size_t>(p.slot)] = static_cast<std::uint16_t>(p.offset);
     append_le<std::uint16_t>(out_, static_cast<std::uint16_t>(4 + 2 * entries.size()));
     append_le<std::uint16_t>(out_, static_cast<std::uint16_t>(inline_size));
     for (auto e : entries) append_le<std::uint16_t>(out_, e);
@@ -216,19 +225,45 @@ FbObject arrow_type(Type type, std::uint8_t& tag) {
     t.scalar_unless_default<std::int16_t>(0, precision, 0);
   };
   switch (type) {
-    case Type::Int8: int_type(8, true); break;
-    case Type::Int16: int_type(16, true); break;
-    case Type::Int32: int_type(32, true); break;
-    case Type::Int64: int_type(64, true); break;
-    case Type::UInt8: int_type(8, false); break;
-    case Type::UInt16: int_type(16, false); break;
-    case Type::UInt32: int_type(32, false); break;
-    case Type::UInt64: int_type(64, false); break;
-    case Type::Float16: float_type(0); break;
-    case Type::Float32: float_type(1); break;
-    case Type::Float64: float_type(2); break;
-    case Type::Bool: tag = kTagBool; break;
-    case Type::Utf8: tag = kTagUtf8; break;
+    case Type::Int8:
+      int_type(8, true);
+      break;
+    case Type::Int16:
+      int_type(16, true);
+      break;
+    case Type::Int32:
+      int_type(32, true);
+      break;
+    case Type::Int64:
+      int_type(64, true);
+      break;
+    case Type::UInt8:
+      int_type(8, false);
+      break;
+    case Type::UInt16:
+      int_type(16, false);
+      break;
+    case Type::UInt32:
+      int_type(32, false);
+      break;
+    case Type::UInt64:
+      int_type(64, false);
+      break;
+    case Type::Float16:
+      float_type(0);
+      break;
+    case Type::Float32:
+      float_type(1);
+      break;
+    case Type::Float64:
+      float_type(2);
+      break;
+    case Type::Bool:
+      tag = kTagBool;
+      break;
+    case Type::Utf8:
+      tag = kTagUtf8;
+      break;
   }
   return t;
 }
@@ -370,14 +405,16 @@ std::vector<std::uint8_t> pack_bits(std::size_t row0, std::size_t rows, Bit bit)
 void TableWriterImpl::add_column(const Column& column, std::size_t row0, std::size_t rows) {
   std::size_t nulls = 0;
   if (!column.validity_.empty())
-    nulls = static_cast<std::size_t>(std::count(column.validity_.begin() + static_cast<std::ptrdiff_t>(row0),
-                                                column.validity_.begin() + static_cast<std::ptrdiff_t>(row0 + rows),
-                                                false));
+    nulls = static_cast<std::size_t>(
+        std::count(column.validity_.begin() + static_cast<std::ptrdiff_t>(row0),
+                   column.validity_.begin() + static_cast<std::ptrdiff_t>(row0 + rows), false));
   append_le<std::int64_t>(nodes_, static_cast<std::int64_t>(rows));
   append_le<std::int64_t>(nodes_, static_cast<std::int64_t>(nulls));
   ++node_count_;
-  if (nulls > 0) add_buffer(pack_bits(row0, rows, [&](std::size_t r) { return bool(column.validity_[r]); }));
-  else add_buffer(std::span<const std::uint8_t>());
+  if (nulls > 0)
+    add_buffer(pack_bits(row0, rows, [&](std::size_t r) { return bool(column.validity_[r]); }));
+  else
+    add_buffer(std::span<const std::uint8_t>());
 
   if (column.type_ == Type::Utf8) {
     const std::int32_t base = column.offsets_[row0];
@@ -387,8 +424,9 @@ void TableWriterImpl::add_column(const Column& column, std::size_t row0, std::si
       std::memcpy(offsets.data() + 4 * i, &rebased, 4);
     }
     add_buffer(offsets);
-    const auto chars = std::span<const std::uint8_t>(column.data_).subspan(
-        static_cast<std::size_t>(base), static_cast<std::size_t>(column.offsets_[row0 + rows] - base));
+    const auto chars = std::span<const std::uint8_t>(column.data_)
+                           .subspan(static_cast<std::size_t>(base),
+                                    static_cast<std::size_t>(column.offsets_[row0 + rows] - base));
     add_buffer(chars);
   } else if (column.type_ == Type::Bool) {
     add_buffer(pack_bits(row0, rows, [&](std::size_t r) { return column.data_[r] != 0; }));

@@ -1,9 +1,8 @@
 #include "formats/image_io.h"
 
-#include <turbojpeg.h>
-
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <turbojpeg.h>
 
 #include <algorithm>
 #include <cctype>
@@ -50,8 +49,8 @@ JpegHeader parse_jpeg_header(std::string_view bytes, const std::string& where) {
   JpegHeader header;
   int subsampling = 0;
   int colorspace = 0;
-  if (tjDecompressHeader3(decompressor(), data, static_cast<unsigned long>(bytes.size()),
-                          &header.width, &header.height, &subsampling, &colorspace) != 0) {
+  if (tjDecompressHeader3(decompressor(), data, static_cast<unsigned long>(bytes.size()), &header.width,
+                          &header.height, &subsampling, &colorspace) != 0) {
     fail(where, "corrupt JPEG header: {}", tjGetErrorStr2(decompressor()));
   }
   TBV_CHECK(header.width > 0 && header.height > 0 &&
@@ -61,9 +60,9 @@ JpegHeader parse_jpeg_header(std::string_view bytes, const std::string& where) {
 }
 
 tjscalingfactor scaling_factor(int scale_denominator, const std::string& where) {
-  TBV_CHECK(scale_denominator == 1 || scale_denominator == 2 || scale_denominator == 4 ||
-                scale_denominator == 8,
-            where, "JPEG scale denominator must be 1, 2, 4 or 8 (got {})", scale_denominator);
+  TBV_CHECK(
+      scale_denominator == 1 || scale_denominator == 2 || scale_denominator == 4 || scale_denominator == 8,
+      where, "JPEG scale denominator must be 1, 2, 4 or 8 (got {})", scale_denominator);
   int count = 0;
   const tjscalingfactor* factors = tjGetScalingFactors(&count);
   for (int i = 0; factors != nullptr && i < count; ++i) {
@@ -111,8 +110,7 @@ cv::Mat decode_jpeg(std::string_view bytes, const std::string& where, int scale_
   // a half-grey image must not flow silently into the orthoimage.
   const int status = tjDecompress2(decompressor(), reinterpret_cast<const unsigned char*>(bytes.data()),
                                    static_cast<unsigned long>(bytes.size()), rgb.data, width,
-                                   static_cast<int>(rgb.step[0]), height, TJPF_RGB,
-                                   TJFLAG_STOPONWARNING);
+                                   static_cast<int>(rgb.step[0]), height, TJPF_RGB, TJFLAG_STOPONWARNING);
   if (status != 0) fail(where, "corrupt JPEG data: {}", tjGetErrorStr2(decompressor()));
   return rgb;
 }
@@ -129,10 +127,9 @@ std::string encode_jpeg(const cv::Mat& rgb, int quality) {
   const cv::Mat contiguous = rgb.isContinuous() ? rgb : rgb.clone();
   unsigned char* out = nullptr;
   unsigned long out_size = 0;
-  const int status =
-      tjCompress2(compressor(), contiguous.data, contiguous.cols, static_cast<int>(contiguous.step[0]),
-                  contiguous.rows, gray ? TJPF_GRAY : TJPF_RGB, &out, &out_size,
-                  gray ? TJSAMP_GRAY : TJSAMP_420, quality, 0);
+  const int status = tjCompress2(
+      compressor(), contiguous.data, contiguous.cols, static_cast<int>(contiguous.step[0]), contiguous.rows,
+      gray ? TJPF_GRAY : TJPF_RGB, &out, &out_size, gray ? TJSAMP_GRAY : TJSAMP_420, quality, 0);
   std::unique_ptr<unsigned char, void (*)(unsigned char*)> owned(out, tjFree);
   if (status != 0) fail("encode_jpeg", "tjCompress2 failed: {}", tjGetErrorStr2(compressor()));
   return std::string(reinterpret_cast<const char*>(out), out_size);
@@ -142,8 +139,7 @@ std::string encode_png(const cv::Mat& image, int compression) {
   TBV_CHECK(!image.empty() && (image.depth() == CV_8U || image.depth() == CV_16U) &&
                 (image.channels() == 1 || image.channels() == 3 || image.channels() == 4),
             "encode_png", "need a non-empty 8/16-bit gray, RGB or RGBA image (type {})", image.type());
-  TBV_CHECK(compression >= 0 && compression <= 9, "encode_png", "compression {} is not in 0..9",
-            compression);
+  TBV_CHECK(compression >= 0 && compression <= 9, "encode_png", "compression {} is not in 0..9", compression);
   // Level 1 keeps OpenCV's own default, zlib level 1 with the Z_RLE strategy: on flat-colour
   // map rasters it is both the fastest and (measured, docs/stages/rasterize.md) about as small
   // as level 1 with the default strategy. Setting IMWRITE_PNG_COMPRESSION alone would silently
@@ -164,8 +160,8 @@ std::string encode_png(const cv::Mat& image, int compression) {
 
 cv::Mat decode_png(std::string_view bytes, const std::string& where) {
   static constexpr unsigned char kSignature[8] = {0x89, 'P', 'N', 'G', '\r', '\n', 0x1A, '\n'};
-  TBV_CHECK(bytes.size() >= 8 && std::equal(kSignature, kSignature + 8,
-                                            reinterpret_cast<const unsigned char*>(bytes.data())),
+  TBV_CHECK(bytes.size() >= 8 &&
+                std::equal(kSignature, kSignature + 8, reinterpret_cast<const unsigned char*>(bytes.data())),
             where, "not a PNG (bad signature)");
   cv::Mat decoded;
   try {

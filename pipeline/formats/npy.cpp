@@ -78,7 +78,8 @@ class HeaderParser {
 
   char peek() const { return pos_ < text_.size() ? text_[pos_] : '\0'; }
   void skip_space() {
-    while (pos_ < text_.size() && (text_[pos_] == ' ' || text_[pos_] == '\n' || text_[pos_] == '\t' || text_[pos_] == '\r'))
+    while (pos_ < text_.size() &&
+           (text_[pos_] == ' ' || text_[pos_] == '\n' || text_[pos_] == '\t' || text_[pos_] == '\r'))
       ++pos_;
   }
   void expect(char c) {
@@ -89,7 +90,8 @@ class HeaderParser {
   std::string parse_string() {
     skip_space();
     const char quote = peek();
-    if (quote != '\'' && quote != '"') fail(where_, "npy header: expected a quoted string at offset {}", pos_);
+    if (quote != '\'' && quote != '"')
+      fail(where_, "npy header: expected a quoted string at offset {}", pos_);
     const std::size_t end = text_.find(quote, pos_ + 1);
     if (end == std::string_view::npos) fail(where_, "npy header: unterminated string");
     std::string value(text_.substr(pos_ + 1, end - pos_ - 1));
@@ -119,7 +121,8 @@ class HeaderParser {
       value = value * 10 + digit;
       ++pos_;
     }
-    if (pos_ == start) fail(where_, "npy header: bad shape (expected a non-negative integer at offset {})", start);
+    if (pos_ == start)
+      fail(where_, "npy header: bad shape (expected a non-negative integer at offset {})", start);
     // Python 2 era files may write long integers as 785L.
     if (peek() == 'L') ++pos_;
     return value;
@@ -159,24 +162,31 @@ DType dtype_from_descr(const std::string& descr, const std::string& where) {
   if (descr == "<f2") return DType::Float16;
   if (descr == "<f4") return DType::Float32;
   if (descr == "<f8") return DType::Float64;
-  if (!descr.empty() && descr[0] == '>') fail(where, "npy dtype '{}' is big-endian (only little-endian is supported)", descr);
+  if (!descr.empty() && descr[0] == '>')
+    fail(where, "npy dtype '{}' is big-endian (only little-endian is supported)", descr);
   fail(where, "npy dtype '{}' is not supported (expected '<f2', '<f4' or '<f8')", descr);
 }
 
 std::size_t item_size(DType dtype) {
   switch (dtype) {
-    case DType::Float16: return 2;
-    case DType::Float32: return 4;
-    case DType::Float64: return 8;
+    case DType::Float16:
+      return 2;
+    case DType::Float32:
+      return 4;
+    case DType::Float64:
+      return 8;
   }
   return 0;
 }
 
 const char* descr_of(DType dtype) {
   switch (dtype) {
-    case DType::Float16: return "<f2";
-    case DType::Float32: return "<f4";
-    case DType::Float64: return "<f8";
+    case DType::Float16:
+      return "<f2";
+    case DType::Float32:
+      return "<f4";
+    case DType::Float64:
+      return "<f8";
   }
   return "";
 }
@@ -202,7 +212,9 @@ std::vector<float> decode_values(std::string_view data, DType dtype, std::size_t
         values[i] = tbv::feather::half_to_float(bits);
         break;
       }
-      case DType::Float32: std::memcpy(&values[i], p + 4 * i, 4); break;
+      case DType::Float32:
+        std::memcpy(&values[i], p + 4 * i, 4);
+        break;
       case DType::Float64: {
         double v;
         std::memcpy(&v, p + 8 * i, 8);
@@ -228,10 +240,12 @@ std::string shape_repr(const std::vector<std::size_t>& shape) {
 }  // namespace
 
 Array read_bytes(std::string_view bytes, const std::string& where) {
-  if (bytes.size() < 8 || bytes.substr(0, kMagic.size()) != kMagic) fail(where, "not an npy file (bad magic)");
+  if (bytes.size() < 8 || bytes.substr(0, kMagic.size()) != kMagic)
+    fail(where, "not an npy file (bad magic)");
   const auto major = static_cast<unsigned char>(bytes[6]);
   const auto minor = static_cast<unsigned char>(bytes[7]);
-  if (major < 1 || major > 3 || minor != 0) fail(where, "npy format version {}.{} is not supported", major, minor);
+  if (major < 1 || major > 3 || minor != 0)
+    fail(where, "npy format version {}.{} is not supported", major, minor);
   const std::size_t length_width = major == 1 ? 2 : 4;
   const std::size_t prefix = 8 + length_width;
   if (bytes.size() < prefix) fail(where, "npy file truncated inside the header length");
@@ -249,8 +263,8 @@ Array read_bytes(std::string_view bytes, const std::string& where) {
   const std::size_t size = item_size(array.stored_dtype);
   const std::string_view data = bytes.substr(prefix + header_len);
   if (count > std::numeric_limits<std::size_t>::max() / size || data.size() != count * size)
-    fail(where, "npy data has {} bytes but shape {} of '{}' needs {} x {}", data.size(), shape_repr(array.shape),
-         header.descr, count, size);
+    fail(where, "npy data has {} bytes but shape {} of '{}' needs {} x {}", data.size(),
+         shape_repr(array.shape), header.descr, count, size);
   array.values = decode_values(data, array.stored_dtype, count);
   return array;
 }
@@ -265,8 +279,8 @@ std::string write_bytes(const Array& array, DType dtype) {
   TBV_CHECK(count == array.values.size(), "npy::write_bytes", "shape {} holds {} values but the array has {}",
             shape_repr(array.shape), count, array.values.size());
 
-  std::string header = fmt::format("{{'descr': '{}', 'fortran_order': False, 'shape': {}, }}", descr_of(dtype),
-                                   shape_repr(array.shape));
+  std::string header = fmt::format("{{'descr': '{}', 'fortran_order': False, 'shape': {}, }}",
+                                   descr_of(dtype), shape_repr(array.shape));
   if (!array.shape.empty()) {
     const std::size_t first_digits = std::to_string(array.shape[0]).size();
     if (first_digits < kGrowthDigits) header.append(kGrowthDigits - first_digits, ' ');
@@ -295,7 +309,9 @@ std::string write_bytes(const Array& array, DType dtype) {
         std::memcpy(buf, &bits, 2);
         break;
       }
-      case DType::Float32: std::memcpy(buf, &v, 4); break;
+      case DType::Float32:
+        std::memcpy(buf, &v, 4);
+        break;
       case DType::Float64: {
         const double d = v;
         std::memcpy(buf, &d, 8);

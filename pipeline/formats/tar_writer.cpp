@@ -33,25 +33,25 @@ std::string ustar_header(std::string_view name, std::uint64_t size) {
       if (split == std::string_view::npos) break;
       if (split <= 155 && name.size() - split - 1 <= 100) break;
     }
-    TBV_CHECK(split != std::string_view::npos && split <= 155 && name.size() - split - 1 <= 100, std::string(name),
-              "member name too long for a ustar archive");
+    TBV_CHECK(split != std::string_view::npos && split <= 155 && name.size() - split - 1 <= 100,
+              std::string(name), "member name too long for a ustar archive");
     prefix = name.substr(0, split);
     base = name.substr(split + 1);
   }
   TBV_CHECK(!base.empty(), std::string(name), "empty member name");
   std::string header(512, '\0');
   char* h = header.data();
-  std::memcpy(h + 0, base.data(), base.size());   // name[100]
-  put_octal(h + 100, 8, 0644, name);              // mode
-  put_octal(h + 108, 8, 0, name);                 // uid
-  put_octal(h + 116, 8, 0, name);                 // gid
-  put_octal(h + 124, 12, size, name);             // size
+  std::memcpy(h + 0, base.data(), base.size());          // name[100]
+  put_octal(h + 100, 8, 0644, name);                     // mode
+  put_octal(h + 108, 8, 0, name);                        // uid
+  put_octal(h + 116, 8, 0, name);                        // gid
+  put_octal(h + 124, 12, size, name);                    // size
   put_octal(h + 136, 12, TarWriter::kFixedMtime, name);  // mtime
-  h[156] = '0';                                   // typeflag: regular file
-  std::memcpy(h + 257, "ustar", 6);               // magic "ustar\0"
-  std::memcpy(h + 263, "00", 2);                  // version
-  put_octal(h + 329, 8, 0, name);                 // devmajor
-  put_octal(h + 337, 8, 0, name);                 // devminor
+  h[156] = '0';                                          // typeflag: regular file
+  std::memcpy(h + 257, "ustar", 6);                      // magic "ustar\0"
+  std::memcpy(h + 263, "00", 2);                         // version
+  put_octal(h + 329, 8, 0, name);                        // devmajor
+  put_octal(h + 337, 8, 0, name);                        // devminor
   // prefix[155]; an empty string_view may hold a null pointer, which memcpy must not get.
   if (!prefix.empty()) std::memcpy(h + 345, prefix.data(), prefix.size());
   // Checksum: the header's byte sum with the checksum field read as spaces.

@@ -25,7 +25,9 @@ class TarWriter {
   /// Writes the end-of-archive blocks (padded to 10240-byte records, as tar does) and commits.
   void finish();
   /// Bytes the archive will have after finish() if nothing more is added.
-  static std::uint64_t member_size(std::uint64_t payload_bytes) { return 512 + (payload_bytes + 511) / 512 * 512; }
+  static std::uint64_t member_size(std::uint64_t payload_bytes) {
+    return 512 + (payload_bytes + 511) / 512 * 512;
+  }
   std::uint64_t bytes_written() const { return out_.bytes_written(); }
 
  private:

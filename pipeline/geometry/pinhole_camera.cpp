@@ -20,7 +20,8 @@ PinholeCamera::PinholeCamera(std::string name, int width, int height, double fx,
   TBV_CHECK(width_ > 0 && height_ > 0, name_, "camera size {}x{} is not positive", width_, height_);
   TBV_CHECK(std::isfinite(fx_) && std::isfinite(fy_) && fx_ > 0.0 && fy_ > 0.0, name_,
             "focal lengths fx={} fy={} must be finite and positive", fx_, fy_);
-  TBV_CHECK(std::isfinite(cx_) && std::isfinite(cy_), name_, "principal point ({}, {}) is not finite", cx_, cy_);
+  TBV_CHECK(std::isfinite(cx_) && std::isfinite(cy_), name_, "principal point ({}, {}) is not finite", cx_,
+            cy_);
 }
 
 Eigen::Matrix3d PinholeCamera::K() const {
@@ -62,8 +63,12 @@ double PinholeCamera::yaw() const {
   return std::atan2(axis.y(), axis.x());
 }
 
-double PinholeCamera::horizontal_fov() const { return 2.0 * std::atan(width_ / (2.0 * fx_)); }
-double PinholeCamera::vertical_fov() const { return 2.0 * std::atan(height_ / (2.0 * fy_)); }
+double PinholeCamera::horizontal_fov() const {
+  return 2.0 * std::atan(width_ / (2.0 * fx_));
+}
+double PinholeCamera::vertical_fov() const {
+  return 2.0 * std::atan(height_ / (2.0 * fy_));
+}
 
 PinholeCamera PinholeCamera::scaled(double factor) const {
   TBV_CHECK(std::isfinite(factor) && factor > 0.0, name_, "scale factor {} must be positive", factor);

@@ -76,7 +76,9 @@ class PinholeCamera {
   /// Unlike the av2 helper it uses the real principal point and the pixel centre.
   Eigen::Vector3d pixel_ray(int col, int row) const { return ray_camera(col, row); }
   /// The same ray's direction in the ego frame (origin: ego_SE3_camera().translation()).
-  Eigen::Vector3d pixel_ray_ego(int col, int row) const { return ego_SE3_camera_.rotate(pixel_ray(col, row)); }
+  Eigen::Vector3d pixel_ray_ego(int col, int row) const {
+    return ego_SE3_camera_.rotate(pixel_ray(col, row));
+  }
 
   /// Yaw of the optical axis in the ego frame, radians CCW from ego +x (atan2 of the 3rd column
   /// of R_ego_cam), as av2 computes it.

@@ -7,7 +7,9 @@ namespace tbv {
 
 namespace {
 
-double cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return a.x() * b.y() - a.y() * b.x(); }
+double cross(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
 
 // The ring without a repeated closing vertex.
 Polyline2 open_ring(const Polyline2& ring) {
@@ -57,7 +59,9 @@ double signed_area(const Polyline2& ring) {
   return 0.5 * twice;
 }
 
-double polygon_area(const Polyline2& ring) { return std::abs(signed_area(ring)); }
+double polygon_area(const Polyline2& ring) {
+  return std::abs(signed_area(ring));
+}
 
 bool point_in_polygon(const Eigen::Vector2d& p, const Polyline2& ring) {
   bool inside = false;
@@ -129,8 +133,7 @@ double convex_iou(const Polyline2& a, const Polyline2& b) {
   return uni > 0.0 ? inter / uni : 0.0;
 }
 
-std::optional<SegmentIntersection> segment_intersection(const Eigen::Vector2d& p0,
-                                                        const Eigen::Vector2d& p1,
+std::optional<SegmentIntersection> segment_intersection(const Eigen::Vector2d& p0, const Eigen::Vector2d& p1,
                                                         const Eigen::Vector2d& q0,
                                                         const Eigen::Vector2d& q1) {
   const Eigen::Vector2d r = p1 - p0;
@@ -145,8 +148,7 @@ std::optional<SegmentIntersection> segment_intersection(const Eigen::Vector2d& p
 }
 
 std::vector<LineInterval> intervals_inside(const std::vector<Polyline2>& polygons,
-                                           const Eigen::Vector2d& origin,
-                                           const Eigen::Vector2d& direction) {
+                                           const Eigen::Vector2d& origin, const Eigen::Vector2d& direction) {
   std::vector<LineInterval> pieces;
   if (!(direction.squaredNorm() > 0.0) || !origin.allFinite() || !direction.allFinite()) return pieces;
   for (const auto& polygon : polygons) {
@@ -154,8 +156,9 @@ std::vector<LineInterval> intervals_inside(const std::vector<Polyline2>& polygon
     for (std::size_t i = 0; i + 1 < ts.size(); i += 2)
       if (ts[i + 1] > ts[i]) pieces.push_back({ts[i], ts[i + 1]});
   }
-  std::sort(pieces.begin(), pieces.end(),
-            [](const LineInterval& a, const LineInterval& b) { return a.t0 < b.t0 || (a.t0 == b.t0 && a.t1 < b.t1); });
+  std::sort(pieces.begin(), pieces.end(), [](const LineInterval& a, const LineInterval& b) {
+    return a.t0 < b.t0 || (a.t0 == b.t0 && a.t1 < b.t1);
+  });
   std::vector<LineInterval> merged;
   for (const auto& piece : pieces) {
     if (!merged.empty() && piece.t0 <= merged.back().t1)

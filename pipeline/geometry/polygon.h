@@ -41,10 +41,8 @@ struct SegmentIntersection {
 };
 /// The single crossing point of two segments (end points included); std::nullopt if they miss,
 /// are parallel or collinear (an overlap is not a single point).
-std::optional<SegmentIntersection> segment_intersection(const Eigen::Vector2d& p0,
-                                                        const Eigen::Vector2d& p1,
-                                                        const Eigen::Vector2d& q0,
-                                                        const Eigen::Vector2d& q1);
+std::optional<SegmentIntersection> segment_intersection(const Eigen::Vector2d& p0, const Eigen::Vector2d& p1,
+                                                        const Eigen::Vector2d& q0, const Eigen::Vector2d& q1);
 
 /// A parameter interval [t0, t1] along a line origin + t * direction.
 struct LineInterval {
@@ -60,7 +58,6 @@ struct LineInterval {
 /// The direction need not be unit length (t is in units of |direction|); a zero direction gives
 /// no intervals.
 std::vector<LineInterval> intervals_inside(const std::vector<Polyline2>& polygons,
-                                           const Eigen::Vector2d& origin,
-                                           const Eigen::Vector2d& direction);
+                                           const Eigen::Vector2d& origin, const Eigen::Vector2d& direction);
 
 }  // namespace tbv

@@ -31,8 +31,8 @@ std::vector<double> cumulative_of(const std::vector<Point>& polyline) {
 // increasing order, so the search resumes where the previous one stopped). Zero-length segments
 // are stepped over, which is what av2 achieves by removing duplicate points.
 template <typename Point>
-Point interpolate_at(const std::vector<Point>& polyline, const std::vector<double>& cumulative,
-                     double s, std::size_t& segment) {
+Point interpolate_at(const std::vector<Point>& polyline, const std::vector<double>& cumulative, double s,
+                     std::size_t& segment) {
   const std::size_t last = polyline.size() - 1;
   while (segment + 1 < last && cumulative[segment + 1] < s) ++segment;
   const double start = cumulative[segment];
@@ -86,21 +86,26 @@ std::vector<Point> densify_of(const std::vector<Point>& polyline, double spacing
   return out;
 }
 
-double xy_step(const Eigen::Vector2d& a, const Eigen::Vector2d& b) { return (b - a).norm(); }
-double xy_step(const Eigen::Vector3d& a, const Eigen::Vector3d& b) { return (b - a).head<2>().norm(); }
+double xy_step(const Eigen::Vector2d& a, const Eigen::Vector2d& b) {
+  return (b - a).norm();
+}
+double xy_step(const Eigen::Vector3d& a, const Eigen::Vector3d& b) {
+  return (b - a).head<2>().norm();
+}
 
 // The samples of resample_by_arc_length(xy of polyline, n) tested one by one without building
 // them (this runs for every lane of the map for every frame). Same arithmetic as resample_of.
 template <typename Point>
-bool any_xy_sample_within_linf(const std::vector<Point>& polyline, const Eigen::Vector2d& centre, double radius,
-                               int n) {
+bool any_xy_sample_within_linf(const std::vector<Point>& polyline, const Eigen::Vector2d& centre,
+                               double radius, int n) {
   if (polyline.empty() || n < 1) return false;
   const auto within = [&](double x, double y) {
     return std::max(std::abs(x - centre.x()), std::abs(y - centre.y())) < radius;
   };
   double total = 0.0;
   for (std::size_t i = 1; i < polyline.size(); ++i) total += xy_step(polyline[i - 1], polyline[i]);
-  if (polyline.size() == 1 || !(total > 0.0) || n == 1) return within(polyline.front().x(), polyline.front().y());
+  if (polyline.size() == 1 || !(total > 0.0) || n == 1)
+    return within(polyline.front().x(), polyline.front().y());
   if (within(polyline.front().x(), polyline.front().y()) || within(polyline.back().x(), polyline.back().y()))
     return true;
   const std::size_t last = polyline.size() - 1;
@@ -139,13 +144,25 @@ Polyline2 to_xy(const Polyline3& polyline) {
   return out;
 }
 
-double polyline_length(const Polyline2& polyline) { return length_of(polyline); }
-double polyline_length(const Polyline3& polyline) { return length_of(polyline); }
-std::vector<double> cumulative_lengths(const Polyline2& polyline) { return cumulative_of(polyline); }
-std::vector<double> cumulative_lengths(const Polyline3& polyline) { return cumulative_of(polyline); }
+double polyline_length(const Polyline2& polyline) {
+  return length_of(polyline);
+}
+double polyline_length(const Polyline3& polyline) {
+  return length_of(polyline);
+}
+std::vector<double> cumulative_lengths(const Polyline2& polyline) {
+  return cumulative_of(polyline);
+}
+std::vector<double> cumulative_lengths(const Polyline3& polyline) {
+  return cumulative_of(polyline);
+}
 
-Polyline2 resample_by_arc_length(const Polyline2& polyline, int n) { return resample_of(polyline, n); }
-Polyline3 resample_by_arc_length(const Polyline3& polyline, int n) { return resample_of(polyline, n); }
+Polyline2 resample_by_arc_length(const Polyline2& polyline, int n) {
+  return resample_of(polyline, n);
+}
+Polyline3 resample_by_arc_length(const Polyline3& polyline, int n) {
+  return resample_of(polyline, n);
+}
 
 Eigen::Vector2d point_at_arc_length(const Polyline2& polyline, double s) {
   if (polyline.size() == 1) return polyline.front();
@@ -232,7 +249,11 @@ Polyline3 offset_polyline(const Polyline3& polyline, double offset) {
   return out;
 }
 
-Polyline2 densify(const Polyline2& polyline, double spacing) { return densify_of(polyline, spacing); }
-Polyline3 densify(const Polyline3& polyline, double spacing) { return densify_of(polyline, spacing); }
+Polyline2 densify(const Polyline2& polyline, double spacing) {
+  return densify_of(polyline, spacing);
+}
+Polyline3 densify(const Polyline3& polyline, double spacing) {
+  return densify_of(polyline, spacing);
+}
 
 }  // namespace tbv

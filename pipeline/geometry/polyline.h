@@ -53,7 +53,9 @@ bool any_sample_within_linf(const Polyline3& polyline, const Eigen::Vector2d& ce
                             int n_samples = 50);
 
 /// The direction rotated by +90 degrees (to the left): (-dy, dx).
-inline Eigen::Vector2d left_perpendicular(const Eigen::Vector2d& d) { return {-d.y(), d.x()}; }
+inline Eigen::Vector2d left_perpendicular(const Eigen::Vector2d& d) {
+  return {-d.y(), d.x()};
+}
 
 /// Unit tangent at each vertex by finite differences (NumPy `gradient` style: central difference
 /// p[i+1] - p[i-1] inside, one-sided at the ends). A zero difference gives a zero vector.

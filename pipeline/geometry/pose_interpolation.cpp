@@ -53,7 +53,8 @@ PoseTable::PoseTable(std::vector<std::int64_t> timestamps, std::vector<SE3> pose
   TBV_CHECK(timestamps_.size() == poses_.size(), source_, "{} timestamps but {} poses", timestamps_.size(),
             poses_.size());
   for (std::size_t i = 1; i < timestamps_.size(); ++i)
-    TBV_CHECK(timestamps_[i] > timestamps_[i - 1], source_, "row {}: timestamps are not strictly increasing", i);
+    TBV_CHECK(timestamps_[i] > timestamps_[i - 1], source_, "row {}: timestamps are not strictly increasing",
+              i);
 }
 
 std::optional<SE3> PoseTable::exact(std::int64_t t) const {
@@ -79,7 +80,8 @@ PoseTable::Lookup PoseTable::at(std::int64_t t, std::int64_t max_gap_ns) const {
   if (auto found = lookup(t, max_gap_ns)) return *found;
   if (timestamps_.empty()) fail(source_, "no pose at {} (the pose table is empty)", t);
   if (t < timestamps_.front() || t > timestamps_.back())
-    fail(source_, "no pose at {}: outside the pose span [{}, {}]", t, timestamps_.front(), timestamps_.back());
+    fail(source_, "no pose at {}: outside the pose span [{}, {}]", t, timestamps_.front(),
+         timestamps_.back());
   fail(source_, "no pose at {}: the neighbouring poses are more than {} ns apart", t, max_gap_ns);
 }
 

@@ -15,8 +15,8 @@ class SE3 {
   SE3(const Eigen::Matrix3d& R, const Eigen::Vector3d& t) : R_(R), t_(t) {}
 
   /// From the AV2 columns. Throws tbv::Error(where, ...) for a NaN or (near) zero-norm quaternion.
-  static SE3 from_quaternion(double qw, double qx, double qy, double qz, double tx, double ty,
-                             double tz, const std::string& where = {});
+  static SE3 from_quaternion(double qw, double qx, double qy, double qz, double tx, double ty, double tz,
+                             const std::string& where = {});
 
   const Eigen::Matrix3d& rotation() const { return R_; }
   const Eigen::Vector3d& translation() const { return t_; }

@@ -17,9 +17,7 @@ class Sim2 {
   static Sim2 from_json_text(const std::string& text, const std::string& where);
 
   Eigen::Vector2d apply(const Eigen::Vector2d& p) const { return s_ * (R_ * p + t_); }
-  Eigen::Vector2d apply_inverse(const Eigen::Vector2d& q) const {
-    return R_.transpose() * (q / s_ - t_);
-  }
+  Eigen::Vector2d apply_inverse(const Eigen::Vector2d& q) const { return R_.transpose() * (q / s_ - t_); }
   const Eigen::Matrix2d& rotation() const { return R_; }
   const Eigen::Vector2d& translation() const { return t_; }
   double scale() const { return s_; }

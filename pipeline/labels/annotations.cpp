@@ -61,7 +61,8 @@ WorldChangeType event_type(const json& event, const Place& place, std::vector<st
   if (supercategory == "crosswalk_change") {
     if (change_type == "insert_crosswalk") return WorldChangeType::insert_crosswalk;
     if (change_type == "delete_crosswalk") return WorldChangeType::delete_crosswalk;
-    place.fail("crosswalk change_type '" + change_type + "' is neither insert_crosswalk nor delete_crosswalk");
+    place.fail("crosswalk change_type '" + change_type +
+               "' is neither insert_crosswalk nor delete_crosswalk");
   }
   if (supercategory == "lane_geometry_change") {
     if (change_type != "lane_geometry_change")
@@ -146,7 +147,8 @@ AnnotatedLog read_entry(const json& entry, std::size_t index, const std::string&
   const auto events = entry.find("events");
   if (events == entry.end()) place.fail("'events' is missing (use [] for a log without changes)");
   if (!events->is_array()) place.fail("'events' must be a list");
-  for (std::size_t i = 0; i < events->size(); ++i) log.events.push_back(read_event((*events)[i], i, place, warnings));
+  for (std::size_t i = 0; i < events->size(); ++i)
+    log.events.push_back(read_event((*events)[i], i, place, warnings));
   return log;
 }
 

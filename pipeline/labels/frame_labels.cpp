@@ -41,9 +41,13 @@ void finish_frame(FrameLabel& frame, const AnnotatedLog* log) {
 }
 
 // Non-finite distances (events without geometry) become null: JSON has no infinity.
-json distance_json(double d) { return std::isfinite(d) ? json(d) : json(nullptr); }
+json distance_json(double d) {
+  return std::isfinite(d) ? json(d) : json(nullptr);
+}
 
-json optional_text_json(const std::optional<std::string>& text) { return text ? json(*text) : json(nullptr); }
+json optional_text_json(const std::optional<std::string>& text) {
+  return text ? json(*text) : json(nullptr);
+}
 
 json event_json(const EventLabel& e, const ChangeEvent& event) {
   json out = {
@@ -77,7 +81,9 @@ void add_rule_json(json& out, const RuleLabel& label, LabelRule rule) {
 
 }  // namespace
 
-std::string_view label_rule_name(LabelRule rule) { return rule == LabelRule::reference ? "reference" : "paper"; }
+std::string_view label_rule_name(LabelRule rule) {
+  return rule == LabelRule::reference ? "reference" : "paper";
+}
 
 LabelRule label_rule_of(const Config& config) {
   const std::string rule = config.get_or<std::string>("labels.rule", "paper");
@@ -111,10 +117,9 @@ FrameLabel label_frame(const AnnotatedLog* log, std::string_view log_id, std::in
   return frame;
 }
 
-FrameLabel label_frame_ego_view(const AnnotatedLog* log, std::string_view log_id,
-                                std::int64_t timestamp_ns, const SE3& city_SE3_ego,
-                                const PinholeCamera& camera, const LabelOptions& options,
-                                const VisibilityOptions& visibility) {
+FrameLabel label_frame_ego_view(const AnnotatedLog* log, std::string_view log_id, std::int64_t timestamp_ns,
+                                const SE3& city_SE3_ego, const PinholeCamera& camera,
+                                const LabelOptions& options, const VisibilityOptions& visibility) {
   FrameLabel frame = label_frame(log, log_id, timestamp_ns, city_SE3_ego.translation().head<2>(), options);
   frame.visibility_evaluated = true;
   for (EventLabel& e : frame.events)

@@ -76,10 +76,9 @@ FrameLabel label_frame(const AnnotatedLog* log, std::string_view log_id, std::in
 
 /// Ego-view labels with visibility: proximity at the pose's xy, then each event's visibility in
 /// `camera` (the front-centre camera) is evaluated and required.
-FrameLabel label_frame_ego_view(const AnnotatedLog* log, std::string_view log_id,
-                                std::int64_t timestamp_ns, const SE3& city_SE3_ego,
-                                const PinholeCamera& camera, const LabelOptions& options = {},
-                                const VisibilityOptions& visibility = {});
+FrameLabel label_frame_ego_view(const AnnotatedLog* log, std::string_view log_id, std::int64_t timestamp_ns,
+                                const SE3& city_SE3_ego, const PinholeCamera& camera,
+                                const LabelOptions& options = {}, const VisibilityOptions& visibility = {});
 
 /// One frame as JSON / a list of frames as a JSON array (input order kept). Deterministic:
 /// keys sorted, numbers printed shortest-round-trip, non-finite distances as null.

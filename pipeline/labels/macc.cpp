@@ -10,7 +10,9 @@ double MaccResult::accuracy(int true_class) const {
   return static_cast<double>(correct(true_class)) / static_cast<double>(n);
 }
 
-double MaccResult::macc() const { return 0.5 * (accuracy_changed() + accuracy_unchanged()); }
+double MaccResult::macc() const {
+  return 0.5 * (accuracy_changed() + accuracy_unchanged());
+}
 
 void accumulate(MaccResult& result, bool true_is_match, bool predicted_is_match) {
   const int t = true_is_match ? kUnchangedClass : kChangedClass;

@@ -35,7 +35,8 @@ const json& field(const json& entry, const char* key, const std::string& where, 
 // 19-digit nanosecond timestamps, so writers may quote them).
 std::int64_t read_timestamp(const json& value, const std::string& where, std::size_t index) {
   if (value.is_number_integer()) {
-    if (value.is_number_unsigned() && value.get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
+    if (value.is_number_unsigned() &&
+        value.get<std::uint64_t>() > static_cast<std::uint64_t>(std::numeric_limits<std::int64_t>::max()))
       fail(where, "entry {}: 'timestamp_ns' is out of range", index);
     return value.get<std::int64_t>();
   }
@@ -64,7 +65,8 @@ bool read_bool(const json& entry, const char* key, const std::string& where, std
 int read_class_index(const json& entry, const char* key, const std::string& where, std::size_t index) {
   const auto it = entry.find(key);
   if (it == entry.end()) return -1;  // optional for scoring; per-class counts skip it
-  if (!it->is_number_integer() || it->get<std::int64_t>() < 0 || it->get<std::int64_t>() >= kMapChangeClassCount)
+  if (!it->is_number_integer() || it->get<std::int64_t>() < 0 ||
+      it->get<std::int64_t>() >= kMapChangeClassCount)
     fail(where, "entry {}: '{}' must be an integer 0..6", index, key);
   return static_cast<int>(it->get<std::int64_t>());
 }
@@ -76,7 +78,8 @@ bool predicted_is_match(const json& entry, const std::string& where, std::size_t
   if (score == entry.end()) fail(where, "entry {}: needs 'is_match' (bool) or 'score' (number)", index);
   if (!score->is_number() || !std::isfinite(score->get<double>()))
     fail(where, "entry {}: 'score' must be a finite number", index);
-  if (!threshold) fail(where, "entry {}: has only a 'score'; give --threshold to turn scores into is_match", index);
+  if (!threshold)
+    fail(where, "entry {}: has only a 'score'; give --threshold to turn scores into is_match", index);
   return score->get<double>() >= *threshold;
 }
 
@@ -86,11 +89,14 @@ void check_unique(const std::vector<T>& items, const std::string& where) {
   for (std::size_t i = 0; i < items.size(); ++i) {
     const auto [it, inserted] = seen.emplace(FrameKey{items[i].log_id, items[i].timestamp_ns}, i);
     if (!inserted)
-      fail(where, "entry {}: frame ({}, {}) repeats entry {}", i, items[i].log_id, items[i].timestamp_ns, it->second);
+      fail(where, "entry {}: frame ({}, {}) repeats entry {}", i, items[i].log_id, items[i].timestamp_ns,
+           it->second);
   }
 }
 
-json number_or_null(double x) { return std::isnan(x) ? json(nullptr) : json(x); }
+json number_or_null(double x) {
+  return std::isnan(x) ? json(nullptr) : json(x);
+}
 
 }  // namespace
 
@@ -177,7 +183,8 @@ json score_report_to_json(const ScoreReport& report) {
         {"accuracy", n == 0 ? json(nullptr) : json(static_cast<double>(k) / static_cast<double>(n))}};
   }
   json missing = json::array();
-  for (const FrameKey& key : report.missing_predictions) missing.push_back({{"log_id", key.log_id}, {"timestamp_ns", key.timestamp_ns}});
+  for (const FrameKey& key : report.missing_predictions)
+    missing.push_back({{"log_id", key.log_id}, {"timestamp_ns", key.timestamp_ns}});
   return {
       {"rule", label_rule_name(report.rule)},
       {"macc", number_or_null(m.macc())},
@@ -187,8 +194,11 @@ json score_report_to_json(const ScoreReport& report) {
       {"frames_unchanged", m.frames(kUnchangedClass)},
       {"correct_changed", m.correct(kChangedClass)},
       {"correct_unchanged", m.correct(kUnchangedClass)},
-      {"confusion", {{"true_changed", {{"predicted_changed", m.confusion[0][0]}, {"predicted_unchanged", m.confusion[0][1]}}},
-                     {"true_unchanged", {{"predicted_changed", m.confusion[1][0]}, {"predicted_unchanged", m.confusion[1][1]}}}}},
+      {"confusion",
+       {{"true_changed",
+         {{"predicted_changed", m.confusion[0][0]}, {"predicted_unchanged", m.confusion[0][1]}}},
+        {"true_unchanged",
+         {{"predicted_changed", m.confusion[1][0]}, {"predicted_unchanged", m.confusion[1][1]}}}}},
       {"per_true_class", per_class},
       {"missing_predictions", missing},
       {"unused_predictions", report.unused_predictions},

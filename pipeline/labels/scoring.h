@@ -29,8 +29,12 @@ struct ScoringLabel {
   int class_index_reference = 0;
   int class_index_paper = 0;
 
-  bool is_match(LabelRule rule) const { return rule == LabelRule::reference ? is_match_reference : is_match_paper; }
-  int class_index(LabelRule rule) const { return rule == LabelRule::reference ? class_index_reference : class_index_paper; }
+  bool is_match(LabelRule rule) const {
+    return rule == LabelRule::reference ? is_match_reference : is_match_paper;
+  }
+  int class_index(LabelRule rule) const {
+    return rule == LabelRule::reference ? class_index_reference : class_index_paper;
+  }
 };
 
 struct Prediction {

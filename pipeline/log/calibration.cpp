@@ -73,8 +73,8 @@ Calibration read_calibration(const std::filesystem::path& extrinsics_path,
   {
     const auto rows = rows_by_name(extrinsics, ewhere);
     const auto qw = extrinsics.doubles("qw"), qx = extrinsics.doubles("qx"), qy = extrinsics.doubles("qy"),
-               qz = extrinsics.doubles("qz"), tx = extrinsics.doubles("tx_m"), ty = extrinsics.doubles("ty_m"),
-               tz = extrinsics.doubles("tz_m");
+               qz = extrinsics.doubles("qz"), tx = extrinsics.doubles("tx_m"),
+               ty = extrinsics.doubles("ty_m"), tz = extrinsics.doubles("tz_m");
     for (const auto& [name, i] : rows)
       poses[name] = QuatPose::normalized(qw[i], qx[i], qy[i], qz[i], tx[i], ty[i], tz[i],
                                          fmt::format("{}: sensor '{}'", ewhere, name));
@@ -82,19 +82,27 @@ Calibration read_calibration(const std::filesystem::path& extrinsics_path,
 
   Calibration calibration;
   const auto rows = rows_by_name(intrinsics, iwhere);
-  const auto fx = intrinsics.doubles("fx_px"), fy = intrinsics.doubles("fy_px"), cx = intrinsics.doubles("cx_px"),
-             cy = intrinsics.doubles("cy_px"), k1 = intrinsics.doubles("k1"), k2 = intrinsics.doubles("k2"),
-             k3 = intrinsics.doubles("k3"), width = intrinsics.doubles("width_px"),
-             height = intrinsics.doubles("height_px");
+  const auto fx = intrinsics.doubles("fx_px"), fy = intrinsics.doubles("fy_px"),
+             cx = intrinsics.doubles("cx_px"), cy = intrinsics.doubles("cy_px"),
+             k1 = intrinsics.doubles("k1"), k2 = intrinsics.doubles("k2"), k3 = intrinsics.doubles("k3"),
+             width = intrinsics.doubles("width_px"), height = intrinsics.doubles("height_px");
   for (const auto& [name, i] : rows) {
     const auto pose = poses.find(name);
     if (pose == poses.end()) {
       spdlog::warn("{}: camera '{}' has intrinsics but no egovehicle_SE3_sensor row; ignored", iwhere, name);
       continue;
     }
-    CameraCalibration camera{name,  image_size(width[i], "width_px", name, iwhere),
+    CameraCalibration camera{name,
+                             image_size(width[i], "width_px", name, iwhere),
                              image_size(height[i], "height_px", name, iwhere),
-                             fx[i], fy[i], cx[i], cy[i], k1[i], k2[i], k3[i], pose->second};
+                             fx[i],
+                             fy[i],
+                             cx[i],
+                             cy[i],
+                             k1[i],
+                             k2[i],
+                             k3[i],
+                             pose->second};
     try {
       (void)camera.camera();  // validates focal lengths and principal point
     } catch (const Error& e) {
@@ -110,8 +118,9 @@ Calibration read_calibration(const std::filesystem::path& extrinsics_path,
 PoseTable pose_table_from_bytes(const std::string& bytes, const std::string& where) {
   const feather::Table table = feather::Table::read_bytes(bytes, where);
   const auto ts = table.values<std::int64_t>("timestamp_ns");
-  const auto qw = table.doubles("qw"), qx = table.doubles("qx"), qy = table.doubles("qy"), qz = table.doubles("qz"),
-             tx = table.doubles("tx_m"), ty = table.doubles("ty_m"), tz = table.doubles("tz_m");
+  const auto qw = table.doubles("qw"), qx = table.doubles("qx"), qy = table.doubles("qy"),
+             qz = table.doubles("qz"), tx = table.doubles("tx_m"), ty = table.doubles("ty_m"),
+             tz = table.doubles("tz_m");
   std::vector<PoseRow> rows(ts.size());
   for (std::size_t i = 0; i < ts.size(); ++i)
     rows[i] = PoseRow{ts[i], qw[i], qx[i], qy[i], qz[i], tx[i], ty[i], tz[i]};

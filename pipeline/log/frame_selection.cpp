@@ -21,8 +21,12 @@ std::vector<std::size_t> indices_where(const std::vector<bool>& a, const std::ve
 
 }  // namespace
 
-std::vector<std::size_t> SweepSchedule::frames() const { return indices_where(is_frame, is_frame, true); }
-std::vector<std::size_t> SweepSchedule::warmup_casts() const { return indices_where(is_cast, is_frame, false); }
+std::vector<std::size_t> SweepSchedule::frames() const {
+  return indices_where(is_frame, is_frame, true);
+}
+std::vector<std::size_t> SweepSchedule::warmup_casts() const {
+  return indices_where(is_cast, is_frame, false);
+}
 
 std::vector<bool> select_frames(std::span<const SweepCandidate> sweeps, double frame_spacing_m) {
   require_time_order(sweeps);
@@ -62,7 +66,8 @@ std::vector<bool> select_casts(std::span<const SweepCandidate> sweeps, const std
 SweepSchedule schedule_sweeps(std::span<const SweepCandidate> sweeps, const FrameSelectionOptions& options) {
   SweepSchedule schedule;
   schedule.is_frame = select_frames(sweeps, options.frame_spacing_m);
-  schedule.is_cast = select_casts(sweeps, schedule.is_frame, options.warmup_casts, options.warmup_min_motion_m);
+  schedule.is_cast =
+      select_casts(sweeps, schedule.is_frame, options.warmup_casts, options.warmup_min_motion_m);
   return schedule;
 }
 

@@ -21,7 +21,7 @@ namespace tbv {
 
 struct SweepCandidate {
   std::int64_t timestamp_ns = 0;
-  bool usable = false;                         // pose known and every required camera matched
+  bool usable = false;                           // pose known and every required camera matched
   Eigen::Vector2d xy = Eigen::Vector2d::Zero();  // ego position in the city frame at timestamp_ns
 };
 
@@ -32,8 +32,8 @@ struct FrameSelectionOptions {
 };
 
 struct SweepSchedule {
-  std::vector<bool> is_frame;  // one entry per candidate
-  std::vector<bool> is_cast;   // frames included
+  std::vector<bool> is_frame;                     // one entry per candidate
+  std::vector<bool> is_cast;                      // frames included
   std::vector<std::size_t> frames() const;        // indices of the frames, in time order
   std::vector<std::size_t> warmup_casts() const;  // indices of casts that are not frames
 };

@@ -32,23 +32,38 @@ PinholeCamera IngestShard::camera(const std::string& name) const {
 namespace {
 
 json quat_pose_json(const QuatPose& p) {
-  return json{{"qw", p.qw}, {"qx", p.qx}, {"qy", p.qy}, {"qz", p.qz}, {"tx", p.tx}, {"ty", p.ty}, {"tz", p.tz}};
+  return json{{"qw", p.qw}, {"qx", p.qx}, {"qy", p.qy}, {"qz", p.qz},
+              {"tx", p.tx}, {"ty", p.ty}, {"tz", p.tz}};
 }
 
 json camera_json(const CameraCalibration& c) {
-  return json{{"name", c.name}, {"width", c.width}, {"height", c.height}, {"fx", c.fx}, {"fy", c.fy},
-              {"cx", c.cx},     {"cy", c.cy},       {"k1", c.k1},         {"k2", c.k2}, {"k3", c.k3},
+  return json{{"name", c.name},
+              {"width", c.width},
+              {"height", c.height},
+              {"fx", c.fx},
+              {"fy", c.fy},
+              {"cx", c.cx},
+              {"cy", c.cy},
+              {"k1", c.k1},
+              {"k2", c.k2},
+              {"k3", c.k3},
               {"ego_SE3_sensor", quat_pose_json(c.ego_SE3_camera)}};
 }
 
 json sweep_json(const ShardSweep& s) {
   json images = json::object();
   for (const auto& [camera, image] : s.images)
-    images[camera] = image ? json{{"timestamp_ns", image->timestamp_ns}, {"dt_ns", image->dt_ns}, {"path", image->path}}
-                           : json(nullptr);
-  return json{{"timestamp_ns", s.timestamp_ns}, {"path", s.path},       {"points", s.points},
-              {"pose_available", s.pose_available}, {"camera_complete", s.camera_complete},
-              {"is_frame", s.is_frame},         {"is_cast", s.is_cast}, {"images", images}};
+    images[camera] =
+        image ? json{{"timestamp_ns", image->timestamp_ns}, {"dt_ns", image->dt_ns}, {"path", image->path}}
+              : json(nullptr);
+  return json{{"timestamp_ns", s.timestamp_ns},
+              {"path", s.path},
+              {"points", s.points},
+              {"pose_available", s.pose_available},
+              {"camera_complete", s.camera_complete},
+              {"is_frame", s.is_frame},
+              {"is_cast", s.is_cast},
+              {"images", images}};
 }
 
 }  // namespace
@@ -59,9 +74,12 @@ json to_json(const IngestShard& shard) {
   out["schema_version"] = shard.schema_version;
   out["log_id"] = shard.log_id;
   out["city"] = shard.city;
-  out["files"] = json{{"poses", shard.files.poses},           {"extrinsics", shard.files.extrinsics},
-                      {"intrinsics", shard.files.intrinsics}, {"vector_map", shard.files.vector_map},
-                      {"ground_height", shard.files.ground_height}, {"sim2", shard.files.sim2}};
+  out["files"] = json{{"poses", shard.files.poses},
+                      {"extrinsics", shard.files.extrinsics},
+                      {"intrinsics", shard.files.intrinsics},
+                      {"vector_map", shard.files.vector_map},
+                      {"ground_height", shard.files.ground_height},
+                      {"sim2", shard.files.sim2}};
   out["cameras_present"] = shard.cameras_present;
   out["required_cameras"] = shard.required_cameras;
   const IngestSettings& s = shard.settings;
@@ -86,7 +104,9 @@ json to_json(const IngestShard& shard) {
   }
   out["frames"] = json::array();
   for (const auto& f : shard.frames)
-    out["frames"].push_back(json{{"index", f.index}, {"timestamp_ns", f.timestamp_ns}, {"sweep_index", f.sweep_index},
+    out["frames"].push_back(json{{"index", f.index},
+                                 {"timestamp_ns", f.timestamp_ns},
+                                 {"sweep_index", f.sweep_index},
                                  {"city_SE3_ego", quat_pose_json(f.city_SE3_ego)}});
   out["warmup_casts"] = json::array();
   for (const auto& c : shard.warmup_casts)
@@ -160,7 +180,8 @@ QuatPose read_quat_pose(const json& node, const std::string& where) {
                         r.number("tx"), r.number("ty"), r.number("tz")};
   // Validate (finite, non-zero norm) but keep the stored values bit for bit: they were written
   // normalised, and re-normalising could change the last bit and break write -> read equality.
-  (void)QuatPose::normalized(stored.qw, stored.qx, stored.qy, stored.qz, stored.tx, stored.ty, stored.tz, where);
+  (void)QuatPose::normalized(stored.qw, stored.qx, stored.qy, stored.qz, stored.tx, stored.ty, stored.tz,
+                             where);
   return stored;
 }
 
@@ -216,7 +237,8 @@ std::vector<T> read_list(const Reader& r, const char* key, F&& read_one) {
 
 IngestShard ingest_shard_from_json(const json& root, const std::string& where) {
   const Reader r(root, where);
-  if (r.string("schema") != kIngestSchemaName) fail(where, "not an ingest shard (schema '{}')", r.string("schema"));
+  if (r.string("schema") != kIngestSchemaName)
+    fail(where, "not an ingest shard (schema '{}')", r.string("schema"));
   IngestShard shard;
   shard.schema_version = r.small_int("schema_version");
   if (shard.schema_version != kIngestSchemaVersion)
@@ -225,22 +247,26 @@ IngestShard ingest_shard_from_json(const json& root, const std::string& where) {
   shard.log_id = r.string("log_id");
   shard.city = r.string("city");
   const Reader files(r.field("files"), r.at("files"));
-  shard.files = LogFiles{files.string("poses"),      files.string("extrinsics"),    files.string("intrinsics"),
-                         files.string("vector_map"), files.string("ground_height"), files.string("sim2")};
+  shard.files =
+      LogFiles{files.string("poses"),      files.string("extrinsics"),    files.string("intrinsics"),
+               files.string("vector_map"), files.string("ground_height"), files.string("sim2")};
   shard.cameras_present = r.boolean("cameras_present");
   for (const json& name : r.array("required_cameras")) {
     if (!name.is_string()) fail(where, "required_cameras must hold strings");
     shard.required_cameras.push_back(name.get<std::string>());
   }
   const Reader settings(r.field("settings"), r.at("settings"));
-  shard.settings = IngestSettings{settings.number("frame_spacing_m"), settings.int64("camera_sync_tolerance_ns"),
-                                  settings.int64("pose_interpolation_max_gap_ns"), settings.small_int("warmup_casts"),
-                                  settings.number("warmup_min_motion_m")};
+  shard.settings =
+      IngestSettings{settings.number("frame_spacing_m"), settings.int64("camera_sync_tolerance_ns"),
+                     settings.int64("pose_interpolation_max_gap_ns"), settings.small_int("warmup_casts"),
+                     settings.number("warmup_min_motion_m")};
   shard.calibration.cameras = read_list<CameraCalibration>(r, "cameras", read_camera);
-  shard.calibration.lidars = read_list<SensorCalibration>(r, "lidars", [](const json& node, const std::string& w) {
-    const Reader lr(node, w);
-    return SensorCalibration{lr.string("name"), read_quat_pose(lr.field("ego_SE3_sensor"), lr.at("ego_SE3_sensor"))};
-  });
+  shard.calibration.lidars =
+      read_list<SensorCalibration>(r, "lidars", [](const json& node, const std::string& w) {
+        const Reader lr(node, w);
+        return SensorCalibration{lr.string("name"),
+                                 read_quat_pose(lr.field("ego_SE3_sensor"), lr.at("ego_SE3_sensor"))};
+      });
   shard.sweeps = read_list<ShardSweep>(r, "sweeps", read_sweep);
   shard.poses = read_list<ShardPose>(r, "poses", [](const json& node, const std::string& w) {
     const Reader pr(node, w);
@@ -257,12 +283,13 @@ IngestShard ingest_shard_from_json(const json& root, const std::string& where) {
     if (f.sweep_index >= n_sweeps) fail(w, "sweep_index {} is out of range", f.sweep_index);
     return f;
   });
-  shard.warmup_casts = read_list<ShardCast>(r, "warmup_casts", [n_sweeps](const json& node, const std::string& w) {
-    const Reader cr(node, w);
-    ShardCast c{cr.int64("timestamp_ns"), cr.index("sweep_index")};
-    if (c.sweep_index >= n_sweeps) fail(w, "sweep_index {} is out of range", c.sweep_index);
-    return c;
-  });
+  shard.warmup_casts =
+      read_list<ShardCast>(r, "warmup_casts", [n_sweeps](const json& node, const std::string& w) {
+        const Reader cr(node, w);
+        ShardCast c{cr.int64("timestamp_ns"), cr.index("sweep_index")};
+        if (c.sweep_index >= n_sweeps) fail(w, "sweep_index {} is out of range", c.sweep_index);
+        return c;
+      });
   return shard;
 }
 

@@ -52,7 +52,7 @@ struct ShardSweep {
   bool pose_available = false;   // a pose (exact or interpolated) exists at timestamp_ns
   bool camera_complete = false;  // every required camera has an image within tolerance
   bool is_frame = false;
-  bool is_cast = false;          // ray-cast by the BEV loop (frames and warm-up casts)
+  bool is_cast = false;  // ray-cast by the BEV loop (frames and warm-up casts)
   /// One entry per camera with images (absent when the log has no images); nullopt = no image
   /// within tolerance.
   std::map<std::string, std::optional<ShardImage>> images;
@@ -67,7 +67,7 @@ struct ShardPose {
 };
 
 struct ShardFrame {
-  int index = 0;                 // 0-based frame number in the log
+  int index = 0;                  // 0-based frame number in the log
   std::int64_t timestamp_ns = 0;  // LiDAR timestamp
   std::size_t sweep_index = 0;    // into sweeps
   QuatPose city_SE3_ego;          // pose at the LiDAR timestamp
@@ -89,10 +89,10 @@ struct IngestShard {
   std::vector<std::string> required_cameras;
   IngestSettings settings;
   Calibration calibration;
-  std::vector<ShardSweep> sweeps;        // time order
-  std::vector<ShardPose> poses;          // every sweep and every matched image timestamp, sorted, unique
-  std::vector<ShardFrame> frames;        // time order
-  std::vector<ShardCast> warmup_casts;   // casts that are not frames, time order
+  std::vector<ShardSweep> sweeps;       // time order
+  std::vector<ShardPose> poses;         // every sweep and every matched image timestamp, sorted, unique
+  std::vector<ShardFrame> frames;       // time order
+  std::vector<ShardCast> warmup_casts;  // casts that are not frames, time order
 
   /// The pose stored for exactly this timestamp, or nullptr.
   const ShardPose* find_pose(std::int64_t timestamp_ns) const;

@@ -20,7 +20,8 @@ namespace tbv {
 IngestOptions IngestOptions::from_config(const Config& config) {
   IngestOptions o;
   o.settings.frame_spacing_m = config.get<double>("ingest.frame_spacing_m");
-  o.settings.camera_sync_tolerance_ns = milliseconds_to_ns(config.get<double>("ingest.camera_sync_tolerance_ms"));
+  o.settings.camera_sync_tolerance_ns =
+      milliseconds_to_ns(config.get<double>("ingest.camera_sync_tolerance_ms"));
   o.settings.pose_interpolation_max_gap_ns =
       milliseconds_to_ns(config.get<double>("ingest.pose_interpolation_max_gap_ms"));
   o.settings.warmup_casts = config.get<int>("ingest.warmup_casts");
@@ -29,7 +30,8 @@ IngestOptions IngestOptions::from_config(const Config& config) {
   o.require_camera_images = config.get<bool>("ingest.require_camera_images");
   const std::string& where = config.origin();
   TBV_CHECK(o.settings.frame_spacing_m >= 0.0, where, "ingest.frame_spacing_m must not be negative");
-  TBV_CHECK(o.settings.camera_sync_tolerance_ns >= 0, where, "ingest.camera_sync_tolerance_ms must not be negative");
+  TBV_CHECK(o.settings.camera_sync_tolerance_ns >= 0, where,
+            "ingest.camera_sync_tolerance_ms must not be negative");
   TBV_CHECK(o.settings.pose_interpolation_max_gap_ns >= 0, where,
             "ingest.pose_interpolation_max_gap_ms must not be negative");
   TBV_CHECK(o.settings.warmup_casts >= 0, where, "ingest.warmup_casts must not be negative");
@@ -39,7 +41,8 @@ IngestOptions IngestOptions::from_config(const Config& config) {
 std::string IngestStage::description() const {
   return "Ingest: validate one raw AV2/TbV log per LOG_DIR and write OUT/<log_id>/ingest/log.json.\n"
          "Reads city_SE3_egovehicle.feather, calibration/*.feather, the three map/ files, every\n"
-         "sensors/lidar/<ts>.feather (fully decoded: x, y, z required) and lists sensors/cameras/<cam>/<ts>.jpg.\n"
+         "sensors/lidar/<ts>.feather (fully decoded: x, y, z required) and lists "
+         "sensors/cameras/<cam>/<ts>.jpg.\n"
          "Writes the calibration, the image matched to each sweep (nearest within\n"
          "ingest.camera_sync_tolerance_ms), the pose at every sweep and matched image (exact, else\n"
          "interpolated within ingest.pose_interpolation_max_gap_ms and flagged), the frame list (a sweep\n"
@@ -87,11 +90,13 @@ FileDigest image_listing_digest(const LogLayout& layout) {
   return FileDigest{"sensors/cameras (listing: path and size of every image)", sha.hex_digest(), total};
 }
 
-void check_required_cameras(const LogLayout& layout, const Calibration& calibration, const IngestOptions& options) {
+void check_required_cameras(const LogLayout& layout, const Calibration& calibration,
+                            const IngestOptions& options) {
   const std::string intrinsics = layout.file(layout.intrinsics).string();
   for (const auto& camera : options.required_cameras)
     if (!calibration.find_camera(camera))
-      fail(intrinsics, "required camera '{}' has no calibration (intrinsics and egovehicle_SE3_sensor)", camera);
+      fail(intrinsics, "required camera '{}' has no calibration (intrinsics and egovehicle_SE3_sensor)",
+           camera);
   if (!layout.has_camera_folders()) return;
   for (const auto& camera : options.required_cameras) {
     const auto found = layout.cameras.find(camera);
@@ -109,7 +114,8 @@ std::vector<std::string> synced_cameras(const LogLayout& layout, const Calibrati
     if (calibration.find_camera(camera)) {
       cameras.push_back(camera);
     } else {
-      warnings.push_back(fmt::format("sensors/cameras/{}: camera has no calibration; its images are ignored", camera));
+      warnings.push_back(
+          fmt::format("sensors/cameras/{}: camera has no calibration; its images are ignored", camera));
     }
   }
   return cameras;
@@ -132,7 +138,8 @@ struct PoseCollector {
 
 }  // namespace
 
-IngestBuild build_ingest_shard(const fs::path& log_dir, const std::string& log_id, const IngestOptions& options) {
+IngestBuild build_ingest_shard(const fs::path& log_dir, const std::string& log_id,
+                               const IngestOptions& options) {
   IngestBuild build;
   std::vector<std::string>& warnings = build.warnings;
   IngestShard& shard = build.shard;
@@ -142,12 +149,13 @@ IngestBuild build_ingest_shard(const fs::path& log_dir, const std::string& log_i
 
   shard.log_id = log_id;
   shard.city = layout.city;
-  shard.files = LogFiles{layout.poses, layout.extrinsics, layout.intrinsics, layout.vector_map, layout.ground_height,
-                         layout.sim2};
+  shard.files = LogFiles{layout.poses,      layout.extrinsics,    layout.intrinsics,
+                         layout.vector_map, layout.ground_height, layout.sim2};
   shard.required_cameras = options.required_cameras;
   shard.settings = options.settings;
 
-  const PoseTable poses = pose_table_from_bytes(inputs.read(layout.poses), layout.file(layout.poses).string());
+  const PoseTable poses =
+      pose_table_from_bytes(inputs.read(layout.poses), layout.file(layout.poses).string());
   shard.calibration = read_calibration(layout.file(layout.extrinsics), layout.file(layout.intrinsics));
   inputs.digest(layout.extrinsics);
   inputs.digest(layout.intrinsics);
@@ -163,8 +171,9 @@ IngestBuild build_ingest_shard(const fs::path& log_dir, const std::string& log_i
   shard.cameras_present = layout.has_camera_folders();
   if (!shard.cameras_present) {
     if (options.require_camera_images) fail(log_dir.string(), "sensors/cameras: no camera folders");
-    warnings.push_back("sensors/cameras: no camera images; frames are selected from poses alone "
-                       "(ingest.require_camera_images is false)");
+    warnings.push_back(
+        "sensors/cameras: no camera images; frames are selected from poses alone "
+        "(ingest.require_camera_images is false)");
   }
   const std::vector<std::string> cameras = synced_cameras(layout, shard.calibration, warnings);
   std::map<std::string, std::vector<std::int64_t>> image_times;
@@ -184,7 +193,8 @@ IngestBuild build_ingest_shard(const fs::path& log_dir, const std::string& log_i
     sweep.points = lidar_sweep_from_bytes(inputs.read(file.path), layout.file(file.path).string()).size();
     sweep.pose_available = used_poses.add(file.timestamp_ns);
     for (const auto& camera : cameras) {
-      const auto match = nearest_image(image_times[camera], file.timestamp_ns, options.settings.camera_sync_tolerance_ns);
+      const auto match =
+          nearest_image(image_times[camera], file.timestamp_ns, options.settings.camera_sync_tolerance_ns);
       std::optional<ShardImage> image;
       if (match) {
         const TimestampedFile& jpg = layout.cameras.at(camera)[match->index];
@@ -204,12 +214,14 @@ IngestBuild build_ingest_shard(const fs::path& log_dir, const std::string& log_i
     }
     const bool cameras_ok = shard.cameras_present ? sweep.camera_complete : true;
     Eigen::Vector2d xy = Eigen::Vector2d::Zero();
-    if (sweep.pose_available) xy = used_poses.used.at(file.timestamp_ns).city_SE3_ego.to_se3().translation().head<2>();
+    if (sweep.pose_available)
+      xy = used_poses.used.at(file.timestamp_ns).city_SE3_ego.to_se3().translation().head<2>();
     candidates.push_back(SweepCandidate{file.timestamp_ns, sweep.pose_available && cameras_ok, xy});
     shard.sweeps.push_back(std::move(sweep));
   }
   if (images_without_pose > 0)
-    warnings.push_back(fmt::format("{} matched image(s) have no pose and count as missing", images_without_pose));
+    warnings.push_back(
+        fmt::format("{} matched image(s) have no pose and count as missing", images_without_pose));
 
   const SweepSchedule schedule = schedule_sweeps(
       candidates, FrameSelectionOptions{options.settings.frame_spacing_m, options.settings.warmup_casts,
@@ -249,8 +261,8 @@ StageOutcome IngestStage::run(const StageContext& context) {
     for (const auto& [camera, image] : sweep.images) matched += image ? 1 : 0;
   }
   for (const auto& [camera, count] : build.images_per_camera) images[camera] = count;
-  const auto interpolated =
-      std::count_if(shard.poses.begin(), shard.poses.end(), [](const ShardPose& p) { return p.interpolated; });
+  const auto interpolated = std::count_if(shard.poses.begin(), shard.poses.end(),
+                                          [](const ShardPose& p) { return p.interpolated; });
   outcome.summary = {{"city", shard.city},
                      {"sweeps", shard.sweeps.size()},
                      {"sweeps_camera_complete", complete},
@@ -264,8 +276,8 @@ StageOutcome IngestStage::run(const StageContext& context) {
                      {"interpolated_poses", interpolated},
                      {"warnings", warnings.size()}};
   outcome.summary_line = fmt::format("{} sweeps, {} frames, {} warm-up casts, {} interpolated poses{}",
-                                     shard.sweeps.size(), shard.frames.size(), shard.warmup_casts.size(), interpolated,
-                                     shard.cameras_present ? "" : ", no camera images");
+                                     shard.sweeps.size(), shard.frames.size(), shard.warmup_casts.size(),
+                                     interpolated, shard.cameras_present ? "" : ", no camera images");
   return outcome;
 }
 

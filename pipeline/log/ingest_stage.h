@@ -24,9 +24,9 @@ struct IngestOptions {
 
 struct IngestBuild {
   IngestShard shard;
-  std::vector<FileDigest> inputs;                         // every raw file read (and the image listing)
-  std::vector<std::string> warnings;                      // non-fatal findings
-  std::map<std::string, std::size_t> images_per_camera;   // images listed per camera folder
+  std::vector<FileDigest> inputs;                        // every raw file read (and the image listing)
+  std::vector<std::string> warnings;                     // non-fatal findings
+  std::map<std::string, std::size_t> images_per_camera;  // images listed per camera folder
 };
 
 /// Builds the shard of the log at `log_dir` (everything but writing it). tbv::Error on bad input.

@@ -60,7 +60,8 @@ std::string find_unique_map_file(const fs::path& map_dir, const char* glob) {
 
 // Timestamped files with the given extension in `dir`, numerically sorted.
 std::vector<TimestampedFile> list_timestamped(const fs::path& dir, const std::string& relative_dir,
-                                              std::string_view extension, std::vector<std::string>& warnings) {
+                                              std::string_view extension,
+                                              std::vector<std::string>& warnings) {
   std::vector<TimestampedFile> files;
   for (const auto& entry : fs::directory_iterator(dir)) {
     const std::string name = entry.path().filename().string();
@@ -72,8 +73,9 @@ std::vector<TimestampedFile> list_timestamped(const fs::path& dir, const std::st
     if (!ts) fail((dir / name).string(), "file name is not a nanosecond timestamp");
     files.push_back(TimestampedFile{*ts, relative_dir + "/" + name, entry.file_size()});
   }
-  std::sort(files.begin(), files.end(),
-            [](const TimestampedFile& a, const TimestampedFile& b) { return a.timestamp_ns < b.timestamp_ns; });
+  std::sort(files.begin(), files.end(), [](const TimestampedFile& a, const TimestampedFile& b) {
+    return a.timestamp_ns < b.timestamp_ns;
+  });
   return files;
 }
 
@@ -91,7 +93,8 @@ void require_directory(const fs::path& path) {
 
 std::optional<std::int64_t> parse_timestamp(std::string_view text) {
   if (text.empty() || (text.size() > 1 && text.front() == '0')) return std::nullopt;
-  if (!std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; })) return std::nullopt;
+  if (!std::all_of(text.begin(), text.end(), [](char c) { return c >= '0' && c <= '9'; }))
+    return std::nullopt;
   std::int64_t value = 0;
   const auto [end, ec] = std::from_chars(text.data(), text.data() + text.size(), value);
   if (ec != std::errc() || end != text.data() + text.size()) return std::nullopt;  // overflow

@@ -20,7 +20,7 @@ namespace fs = std::filesystem;
 
 struct TimestampedFile {
   std::int64_t timestamp_ns = 0;
-  std::string path;        // relative to the log folder, '/' separated
+  std::string path;  // relative to the log folder, '/' separated
   std::uint64_t bytes = 0;
   bool operator==(const TimestampedFile&) const = default;
 };

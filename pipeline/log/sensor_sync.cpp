@@ -23,6 +23,8 @@ std::optional<ImageMatch> nearest_image(std::span<const std::int64_t> ts, std::i
   return ImageMatch{best, ts[best], dt};
 }
 
-std::int64_t milliseconds_to_ns(double ms) { return std::llround(ms * 1e6); }
+std::int64_t milliseconds_to_ns(double ms) {
+  return std::llround(ms * 1e6);
+}
 
 }  // namespace tbv

@@ -16,8 +16,8 @@ struct ImageMatch {
 
 /// Nearest timestamp in `sorted_timestamps` (strictly increasing) to `lidar_ns`, or nullopt when
 /// the list is empty or the nearest one is more than tolerance_ns away.
-std::optional<ImageMatch> nearest_image(std::span<const std::int64_t> sorted_timestamps, std::int64_t lidar_ns,
-                                        std::int64_t tolerance_ns);
+std::optional<ImageMatch> nearest_image(std::span<const std::int64_t> sorted_timestamps,
+                                        std::int64_t lidar_ns, std::int64_t tolerance_ns);
 
 /// Milliseconds from config to integer nanoseconds (rounded to the nearest ns).
 std::int64_t milliseconds_to_ns(double ms);

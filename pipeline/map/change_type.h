@@ -17,14 +17,19 @@ enum class ChangeType : int {
   ChangeLaneBoundaryDashSolid = 6,
 };
 
-inline constexpr std::array<ChangeType, 7> kAllVariants = {
-    ChangeType::NoChange,          ChangeType::DeleteCrosswalk,  ChangeType::InsertCrosswalk,
-    ChangeType::ChangeLaneMarkingColor, ChangeType::DeleteLaneMarking, ChangeType::AddBikeLane,
-    ChangeType::ChangeLaneBoundaryDashSolid};
+inline constexpr std::array<ChangeType, 7> kAllVariants = {ChangeType::NoChange,
+                                                           ChangeType::DeleteCrosswalk,
+                                                           ChangeType::InsertCrosswalk,
+                                                           ChangeType::ChangeLaneMarkingColor,
+                                                           ChangeType::DeleteLaneMarking,
+                                                           ChangeType::AddBikeLane,
+                                                           ChangeType::ChangeLaneBoundaryDashSolid};
 
 /// "no_change", "delete_crosswalk", ... (the reference's folder names).
 std::string_view to_string(ChangeType type);
 std::optional<ChangeType> parse_change_type(std::string_view text);
-inline int class_index(ChangeType type) { return static_cast<int>(type); }
+inline int class_index(ChangeType type) {
+  return static_cast<int>(type);
+}
 
 }  // namespace tbv

@@ -22,24 +22,28 @@ std::optional<std::int64_t> truncate_index(double v) {
 
 }  // namespace
 
-GroundRaster::GroundRaster(std::size_t rows, std::size_t cols, std::vector<float> heights, Sim2 city_to_raster)
+GroundRaster::GroundRaster(std::size_t rows, std::size_t cols, std::vector<float> heights,
+                           Sim2 city_to_raster)
     : rows_(rows), cols_(cols), heights_(std::move(heights)), sim2_(city_to_raster) {
-  TBV_CHECK(rows_ == 0 || cols_ <= heights_.size() / rows_, "GroundRaster", "{} x {} cells but {} heights", rows_,
-            cols_, heights_.size());
+  TBV_CHECK(rows_ == 0 || cols_ <= heights_.size() / rows_, "GroundRaster", "{} x {} cells but {} heights",
+            rows_, cols_, heights_.size());
   TBV_CHECK(rows_ * cols_ == heights_.size(), "GroundRaster", "{} x {} cells but {} heights", rows_, cols_,
             heights_.size());
 }
 
-GroundRaster GroundRaster::load(const std::filesystem::path& npy_path, const std::filesystem::path& sim2_path) {
+GroundRaster GroundRaster::load(const std::filesystem::path& npy_path,
+                                const std::filesystem::path& sim2_path) {
   npy::Array array = npy::read_file(npy_path);
   if (array.shape.size() != 2)
-    fail(npy_path.string(), "ground raster must be 2-D (rows, cols), got {} dimension(s)", array.shape.size());
+    fail(npy_path.string(), "ground raster must be 2-D (rows, cols), got {} dimension(s)",
+         array.shape.size());
   const Sim2 sim2 = Sim2::from_json_text(read_file(sim2_path), sim2_path.string());
   return GroundRaster(array.shape[0], array.shape[1], std::move(array.values), sim2);
 }
 
 float GroundRaster::cell(std::int64_t row, std::int64_t col) const {
-  if (row < 0 || col < 0 || static_cast<std::uint64_t>(row) >= rows_ || static_cast<std::uint64_t>(col) >= cols_)
+  if (row < 0 || col < 0 || static_cast<std::uint64_t>(row) >= rows_ ||
+      static_cast<std::uint64_t>(col) >= cols_)
     return std::numeric_limits<float>::quiet_NaN();
   return heights_[static_cast<std::size_t>(row) * cols_ + static_cast<std::size_t>(col)];
 }

@@ -70,7 +70,9 @@ MarkColor mark_color(LaneMarkType type) {
   return MarkColor::Implicit;
 }
 
-bool is_painted(LaneMarkType type) { return type != LaneMarkType::None && type != LaneMarkType::Unknown; }
+bool is_painted(LaneMarkType type) {
+  return type != LaneMarkType::None && type != LaneMarkType::Unknown;
+}
 
 bool is_double(LaneMarkType type) {
   switch (type) {

@@ -79,10 +79,13 @@ SpatialGrid::SpatialGrid(std::vector<Eigen::AlignedBox2d> boxes, double cell_siz
   for (std::size_t i = 0; i < boxes_.size(); ++i) {
     const auto& box = boxes_[i];
     if (!usable(box)) continue;
-    const std::int64_t x0 = cell_of(box.min().x(), origin_.x(), nx_), x1 = cell_of(box.max().x(), origin_.x(), nx_);
-    const std::int64_t y0 = cell_of(box.min().y(), origin_.y(), ny_), y1 = cell_of(box.max().y(), origin_.y(), ny_);
+    const std::int64_t x0 = cell_of(box.min().x(), origin_.x(), nx_),
+                       x1 = cell_of(box.max().x(), origin_.x(), nx_);
+    const std::int64_t y0 = cell_of(box.min().y(), origin_.y(), ny_),
+                       y1 = cell_of(box.max().y(), origin_.y(), ny_);
     for (std::int64_t y = y0; y <= y1; ++y)
-      for (std::int64_t x = x0; x <= x1; ++x) cells_[static_cast<std::size_t>(y * nx_ + x)].push_back(static_cast<std::uint32_t>(i));
+      for (std::int64_t x = x0; x <= x1; ++x)
+        cells_[static_cast<std::size_t>(y * nx_ + x)].push_back(static_cast<std::uint32_t>(i));
   }
 }
 
@@ -151,7 +154,8 @@ LocalMap LocalMap::build(const VectorMap& map, const Eigen::Vector2d& centre, co
   }
 
   local.crossings.reserve(map.pedestrian_crossings.size());
-  for (const auto& crossing : map.pedestrian_crossings) local.crossings.push_back(LocalCrossing{crossing, false});
+  for (const auto& crossing : map.pedestrian_crossings)
+    local.crossings.push_back(LocalCrossing{crossing, false});
   const std::vector<std::size_t> crossing_candidates =
       index != nullptr ? index->crossings_near(centre, options.crossing_nearby_m)
                        : all_indices(map.pedestrian_crossings.size());
@@ -172,7 +176,8 @@ LocalMap LocalMap::build(const VectorMap& map, const Eigen::Vector2d& centre, co
 void LocalMap::reindex() {
   lane_index_.clear();
   for (std::size_t i = 0; i < lanes.size(); ++i)
-    if (!lane_index_.emplace(lanes[i].lane.id, i).second) fail("LocalMap", "duplicate lane id {}", lanes[i].lane.id);
+    if (!lane_index_.emplace(lanes[i].lane.id, i).second)
+      fail("LocalMap", "duplicate lane id {}", lanes[i].lane.id);
 }
 
 const LocalLane* LocalMap::find_lane(std::int64_t id) const {

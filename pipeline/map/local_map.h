@@ -74,7 +74,7 @@ struct LocalMapOptions {
 
 struct LocalLane {
   LaneSegment lane;
-  bool render_left = true;   // false = the left marking is not drawn at all (delete marking)
+  bool render_left = true;  // false = the left marking is not drawn at all (delete marking)
   bool render_right = true;
 };
 
@@ -97,15 +97,15 @@ class LocalMap {
  public:
   /// Selects around `centre` (city xy). With an index built on `map`, only candidate entities
   /// are tested; the result is identical either way.
-  static LocalMap build(const VectorMap& map, const Eigen::Vector2d& centre, const LocalMapOptions& options = {},
-                        const MapIndex* index = nullptr);
+  static LocalMap build(const VectorMap& map, const Eigen::Vector2d& centre,
+                        const LocalMapOptions& options = {}, const MapIndex* index = nullptr);
 
   const Eigen::Vector2d& centre() const { return centre_; }
   const LocalMapOptions& options() const { return options_; }
 
-  std::vector<LocalLane> lanes;                 // selected lanes, in map order (ids ascending)
-  std::vector<LocalCrossing> crossings;         // every crossing of the map, in map order
-  std::vector<DrivableArea> drivable_areas;     // areas whose bounding box meets the lane window
+  std::vector<LocalLane> lanes;              // selected lanes, in map order (ids ascending)
+  std::vector<LocalCrossing> crossings;      // every crossing of the map, in map order
+  std::vector<DrivableArea> drivable_areas;  // areas whose bounding box meets the lane window
 
   /// Lookup among the selected lanes (call reindex() after adding or removing lanes).
   bool contains_lane(std::int64_t id) const { return find_lane(id) != nullptr; }

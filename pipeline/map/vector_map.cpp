@@ -77,7 +77,8 @@ class EntityReader {
     Polyline3 out;
     out.reserve(value.size());
     for (const json& point : value) {
-      if (!point.is_object()) fail(where_, "{}: '{}' holds a point that is not an {{x, y, z}} object", entity_, key);
+      if (!point.is_object())
+        fail(where_, "{}: '{}' holds a point that is not an {{x, y, z}} object", entity_, key);
       out.emplace_back(coordinate(point, "x", key), coordinate(point, "y", key), coordinate(point, "z", key));
     }
     return out;
@@ -91,7 +92,8 @@ class EntityReader {
 };
 
 // The id of an entity, checked against its key (keys are decimal strings of the integer id).
-std::int64_t entity_id(const std::string& key, const json& object, const std::string& where, const char* kind) {
+std::int64_t entity_id(const std::string& key, const json& object, const std::string& where,
+                       const char* kind) {
   if (!object.is_object()) fail(where, "{} '{}': not a JSON object", kind, key);
   const EntityReader reader(object, where, fmt::format("{} '{}'", kind, key));
   const std::int64_t id = reader.integer("id");
@@ -111,7 +113,8 @@ LaneSegment parse_lane(const std::string& key, const json& object, const std::st
   lane.left_boundary = r.points("left_lane_boundary");
   lane.right_boundary = r.points("right_lane_boundary");
   for (const auto* side : {"left_lane_boundary", "right_lane_boundary"}) {
-    const auto& boundary = std::string(side) == "left_lane_boundary" ? lane.left_boundary : lane.right_boundary;
+    const auto& boundary =
+        std::string(side) == "left_lane_boundary" ? lane.left_boundary : lane.right_boundary;
     if (boundary.size() < 2)
       fail(where, "lane {}: {} has {} point(s) (at least 2 needed)", lane.id, side, boundary.size());
   }
@@ -131,7 +134,8 @@ LaneSegment parse_lane(const std::string& key, const json& object, const std::st
 std::array<Eigen::Vector3d, 2> parse_edge(const EntityReader& r, const char* key, std::int64_t id,
                                           const std::string& where) {
   const Polyline3 points = r.points(key);
-  if (points.size() != 2) fail(where, "pedestrian crossing {}: {} has {} point(s) (expected 2)", id, key, points.size());
+  if (points.size() != 2)
+    fail(where, "pedestrian crossing {}: {} has {} point(s) (expected 2)", id, key, points.size());
   return {points[0], points[1]};
 }
 
@@ -150,18 +154,21 @@ DrivableArea parse_area(const std::string& key, const json& object, const std::s
   const EntityReader r(object, where, fmt::format("drivable area {}", area.id));
   area.boundary = r.points("area_boundary");
   if (area.boundary.size() < 3)
-    fail(where, "drivable area {}: area_boundary has {} point(s) (at least 3 needed)", area.id, area.boundary.size());
+    fail(where, "drivable area {}: area_boundary has {} point(s) (at least 3 needed)", area.id,
+         area.boundary.size());
   return area;
 }
 
 // Parses every entity of one top-level collection, returned sorted by id.
 template <typename Entity, typename ParseOne>
-std::vector<Entity> parse_collection(const json& root, const char* key, const std::string& where, ParseOne parse_one) {
+std::vector<Entity> parse_collection(const json& root, const char* key, const std::string& where,
+                                     ParseOne parse_one) {
   const json& collection = root.at(key);
   if (!collection.is_object()) fail(where, "'{}' must be an object keyed by id", key);
   std::vector<Entity> entities;
   entities.reserve(collection.size());
-  for (const auto& [entity_key, object] : collection.items()) entities.push_back(parse_one(entity_key, object, where));
+  for (const auto& [entity_key, object] : collection.items())
+    entities.push_back(parse_one(entity_key, object, where));
   std::sort(entities.begin(), entities.end(), [](const Entity& a, const Entity& b) { return a.id < b.id; });
   return entities;
 }
@@ -213,7 +220,8 @@ void append_lane(std::string& out, const LaneSegment& lane) {
                      lane.is_intersection ? "true" : "false", to_string(lane.lane_type));
   out += "\"left_lane_boundary\": ";
   append_points(out, lane.left_boundary);
-  out += fmt::format(", \"left_lane_mark_type\": \"{}\", \"right_lane_boundary\": ", to_string(lane.left_mark));
+  out +=
+      fmt::format(", \"left_lane_mark_type\": \"{}\", \"right_lane_boundary\": ", to_string(lane.left_mark));
   append_points(out, lane.right_boundary);
   out += fmt::format(", \"right_lane_mark_type\": \"{}\", \"successors\": ", to_string(lane.right_mark));
   append_ids(out, lane.successors);
@@ -241,7 +249,8 @@ void append_area(std::string& out, const DrivableArea& area) {
 }
 
 template <typename Entity, typename AppendOne>
-void append_collection(std::string& out, const char* key, const std::vector<Entity>& entities, AppendOne append_one) {
+void append_collection(std::string& out, const char* key, const std::vector<Entity>& entities,
+                       AppendOne append_one) {
   out += fmt::format("\"{}\": {{", key);
   for (std::size_t i = 0; i < entities.size(); ++i) {
     if (i > 0) out += ", ";
@@ -263,7 +272,8 @@ Polyline2 LaneSegment::polygon() const {
   Polyline2 ring;
   ring.reserve(right_boundary.size() + left_boundary.size() + 1);
   for (const auto& p : right_boundary) ring.emplace_back(p.x(), p.y());
-  for (auto it = left_boundary.rbegin(); it != left_boundary.rend(); ++it) ring.emplace_back(it->x(), it->y());
+  for (auto it = left_boundary.rbegin(); it != left_boundary.rend(); ++it)
+    ring.emplace_back(it->x(), it->y());
   if (!right_boundary.empty()) ring.push_back(ring.front());
   return ring;
 }
@@ -303,11 +313,17 @@ bool PedestrianCrossing::operator==(const PedestrianCrossing& o) const {
   return id == o.id && edge1 == o.edge1 && edge2 == o.edge2;
 }
 
-Polyline2 DrivableArea::polygon() const { return to_xy(boundary); }
+Polyline2 DrivableArea::polygon() const {
+  return to_xy(boundary);
+}
 
-bool DrivableArea::operator==(const DrivableArea& o) const { return id == o.id && boundary == o.boundary; }
+bool DrivableArea::operator==(const DrivableArea& o) const {
+  return id == o.id && boundary == o.boundary;
+}
 
-VectorMap VectorMap::load_file(const std::filesystem::path& path) { return parse(read_file(path), path.string()); }
+VectorMap VectorMap::load_file(const std::filesystem::path& path) {
+  return parse(read_file(path), path.string());
+}
 
 VectorMap VectorMap::parse(const std::string& json_text, const std::string& where) {
   json root;
@@ -325,7 +341,8 @@ VectorMap VectorMap::parse(const std::string& json_text, const std::string& wher
     map.lane_segments = parse_collection<LaneSegment>(root, "lane_segments", where, parse_lane);
     map.drivable_areas = parse_collection<DrivableArea>(root, "drivable_areas", where, parse_area);
     if (root.contains("pedestrian_crossings"))
-      map.pedestrian_crossings = parse_collection<PedestrianCrossing>(root, "pedestrian_crossings", where, parse_crossing);
+      map.pedestrian_crossings =
+          parse_collection<PedestrianCrossing>(root, "pedestrian_crossings", where, parse_crossing);
     else
       spdlog::warn("{}: no 'pedestrian_crossings' in the vector map; using none", where);
   } catch (const json::exception& e) {
@@ -374,7 +391,8 @@ void VectorMap::rebuild_predecessors() {
     for (std::int64_t successor : lane.successors) reversed[successor].insert(lane.id);
   for (auto& lane : lane_segments) {
     std::set<std::int64_t> merged(lane.predecessors.begin(), lane.predecessors.end());
-    if (const auto it = reversed.find(lane.id); it != reversed.end()) merged.insert(it->second.begin(), it->second.end());
+    if (const auto it = reversed.find(lane.id); it != reversed.end())
+      merged.insert(it->second.begin(), it->second.end());
     lane.predecessors.assign(merged.begin(), merged.end());
   }
 }

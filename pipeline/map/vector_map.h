@@ -6,7 +6,6 @@
 #include <Eigen/Core>
 
 #include <array>
-
 #include <cstdint>
 #include <filesystem>
 #include <map>
@@ -23,7 +22,7 @@ struct LaneSegment {
   std::int64_t id = 0;
   bool is_intersection = false;
   LaneType lane_type = LaneType::Vehicle;
-  Polyline3 left_boundary;   // in the direction of travel
+  Polyline3 left_boundary;  // in the direction of travel
   Polyline3 right_boundary;
   LaneMarkType left_mark = LaneMarkType::None;
   LaneMarkType right_mark = LaneMarkType::None;

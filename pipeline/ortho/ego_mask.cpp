@@ -53,7 +53,8 @@ EgoMaskPolygon load_ego_mask(const std::filesystem::path& path) {
     fail(where, "bad mask file ({})", e.what());
   }
   TBV_CHECK(mask.polygon.size() >= 3, where, "the polygon needs at least 3 vertices");
-  TBV_CHECK(mask.image_width > 0 && mask.image_height > 0, where, "image_width and image_height must be positive");
+  TBV_CHECK(mask.image_width > 0 && mask.image_height > 0, where,
+            "image_width and image_height must be positive");
   for (const auto& p : mask.polygon) TBV_CHECK(p.allFinite(), where, "a polygon vertex is not finite");
   return mask;
 }

@@ -35,10 +35,11 @@ EmbreeScene::EmbreeScene(const TriangleMesh& city_mesh) {
   scene_ = rtcNewScene(device_);
   rtcSetSceneFlags(scene_, RTC_SCENE_FLAG_ROBUST);
   RTCGeometry geometry = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
-  auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                               3 * sizeof(float), city_mesh.vertices.size()));
-  auto* indices = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                                 3 * sizeof(unsigned), city_mesh.triangles.size()));
+  auto* vertices = static_cast<float*>(rtcSetNewGeometryBuffer(
+      geometry, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), city_mesh.vertices.size()));
+  auto* indices =
+      static_cast<unsigned*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
+                                                     3 * sizeof(unsigned), city_mesh.triangles.size()));
   check_device(device_, "allocating the mesh buffers");
   for (std::size_t i = 0; i < city_mesh.vertices.size(); ++i) {
     const Eigen::Vector3f v = to_local(city_mesh.vertices[i]);
@@ -95,7 +96,8 @@ SceneHit EmbreeScene::intersect(const Eigen::Vector3f& org, const Eigen::Vector3
   return hit;
 }
 
-bool EmbreeScene::occluded(const Eigen::Vector3f& org, const Eigen::Vector3f& dir, float tnear, float tfar) const {
+bool EmbreeScene::occluded(const Eigen::Vector3f& org, const Eigen::Vector3f& dir, float tnear,
+                           float tfar) const {
   RTCIntersectContext context;
   rtcInitIntersectContext(&context);
   RTCRay ray{};

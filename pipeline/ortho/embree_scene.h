@@ -16,9 +16,8 @@
 //
 // Determinism: the BVH is built inside a one-thread TBB arena, so its layout (and hence which of
 // two triangles sharing an edge reports an exact edge hit) does not depend on the thread count.
-#include <embree3/rtcore.h>
-
 #include <Eigen/Core>
+#include <embree3/rtcore.h>
 
 #include <array>
 #include <cstdint>
@@ -51,7 +50,9 @@ class EmbreeScene {
   /// Unit normal of triangle `prim` by the right-hand rule of its winding (up for the ground mesh).
   const Eigen::Vector3f& normal(std::uint32_t prim) const { return normals_[prim]; }
   /// True when the triangle's normal faces a ray travelling along `dir`.
-  bool front_facing(std::uint32_t prim, const Eigen::Vector3f& dir) const { return normals_[prim].dot(dir) < 0.0f; }
+  bool front_facing(std::uint32_t prim, const Eigen::Vector3f& dir) const {
+    return normals_[prim].dot(dir) < 0.0f;
+  }
   std::size_t triangles() const { return normals_.size(); }
 
   /// Nearest hit of one ray (local frame, unit direction) in (tnear, tfar]; slow path for tests and

@@ -41,7 +41,8 @@ CoveredRows covered_rows(const std::vector<Eigen::Vector2d>& centres, double hal
     for (std::int64_t j = row_span.first; j <= row_span.last; ++j) rows[j].push_back(columns);
   }
   for (auto& [j, spans] : rows) {
-    std::sort(spans.begin(), spans.end(), [](const CellSpan& a, const CellSpan& b) { return a.first < b.first; });
+    std::sort(spans.begin(), spans.end(),
+              [](const CellSpan& a, const CellSpan& b) { return a.first < b.first; });
     std::vector<CellSpan> merged;
     for (const CellSpan& span : spans) {
       if (!merged.empty() && span.first <= merged.back().last + 1)
@@ -61,7 +62,8 @@ double lattice_height(const GroundRaster& raster, std::int64_t i, std::int64_t j
 /// Row j -> the i of every covered cell of row j whose four corner heights are known.
 using KeptCells = std::map<std::int64_t, std::vector<std::int64_t>>;
 
-KeptCells kept_cells(const GroundRaster& raster, const CoveredRows& rows, double cell_m, GroundMeshStats& stats) {
+KeptCells kept_cells(const GroundRaster& raster, const CoveredRows& rows, double cell_m,
+                     GroundMeshStats& stats) {
   KeptCells kept;
   for (const auto& [j, spans] : rows) {
     std::vector<std::int64_t>& row = kept[j];
@@ -107,8 +109,8 @@ TriangleMesh mesh_from_cells(const KeptCells& kept, const PositionOf& position) 
   for (auto& [j, row] : rows) {
     std::sort(row.columns.begin(), row.columns.end());
     row.columns.erase(std::unique(row.columns.begin(), row.columns.end()), row.columns.end());
-    TBV_CHECK(mesh.vertices.size() + row.columns.size() < std::numeric_limits<std::uint32_t>::max(), "ground mesh",
-              "more than 2^32 vertices");
+    TBV_CHECK(mesh.vertices.size() + row.columns.size() < std::numeric_limits<std::uint32_t>::max(),
+              "ground mesh", "more than 2^32 vertices");
     row.first_index = static_cast<std::uint32_t>(mesh.vertices.size());
     for (const std::int64_t i : row.columns) mesh.vertices.push_back(position(i, j));
   }
@@ -145,8 +147,8 @@ struct CellTriangle {
   std::array<std::int64_t, 3> ci{}, cj{};  // lattice point of each corner
 };
 
-CellTriangle cell_triangle(const TriangleMesh& mesh, const std::array<std::uint32_t, 3>& triangle, double cell_m,
-                           const std::string& where) {
+CellTriangle cell_triangle(const TriangleMesh& mesh, const std::array<std::uint32_t, 3>& triangle,
+                           double cell_m, const std::string& where) {
   CellTriangle t;
   for (int k = 0; k < 3; ++k) {
     t.ci[k] = lattice_index(mesh.vertices[triangle[k]].x(), cell_m, where);
@@ -193,11 +195,12 @@ TriangleMesh canonical_ground_mesh(const TriangleMesh& mesh, double cell_m, cons
   TBV_CHECK(std::isfinite(cell_m) && cell_m > 0, where, "cell size must be > 0 m, got {}", cell_m);
   TBV_CHECK(has_valid_indices(mesh), where, "a triangle refers to a vertex that does not exist");
   std::map<std::pair<std::int64_t, std::int64_t>, Eigen::Vector3d> points;  // (j, i) -> first copy
-  std::map<std::pair<std::int64_t, std::int64_t>, int> cells;              // (j, i) -> T1 bit | T2 bit
+  std::map<std::pair<std::int64_t, std::int64_t>, int> cells;               // (j, i) -> T1 bit | T2 bit
   for (std::size_t f = 0; f < mesh.triangles.size(); ++f) {
     const CellTriangle t = cell_triangle(mesh, mesh.triangles[f], cell_m, where);
     const int which = which_cell_triangle(t.corners);
-    TBV_CHECK(which != 0, where, "triangle {} is not one of the two triangles of lattice cell ({}, {})", f, t.i, t.j);
+    TBV_CHECK(which != 0, where, "triangle {} is not one of the two triangles of lattice cell ({}, {})", f,
+              t.i, t.j);
     int& seen = cells[{t.j, t.i}];
     TBV_CHECK((seen & which) == 0, where, "lattice cell ({}, {}) has a triangle twice", t.i, t.j);
     seen |= which;
@@ -205,7 +208,8 @@ TriangleMesh canonical_ground_mesh(const TriangleMesh& mesh, double cell_m, cons
   }
   KeptCells kept;
   for (const auto& [cell, seen] : cells) {
-    TBV_CHECK(seen == 3, where, "lattice cell ({}, {}) has only one of its two triangles", cell.second, cell.first);
+    TBV_CHECK(seen == 3, where, "lattice cell ({}, {}) has only one of its two triangles", cell.second,
+              cell.first);
     kept[cell.first].push_back(cell.second);  // (j, i) order: rows ascending, i ascending
   }
   return mesh_from_cells(kept, [&](std::int64_t i, std::int64_t j) { return points.at({j, i}); });
@@ -226,7 +230,8 @@ DracoEncoding encode_ground_mesh(const TriangleMesh& mesh, double cell_m, const 
 }
 
 TriangleMesh load_ground_mesh(const std::filesystem::path& drc_path, double cell_m) {
-  return canonical_ground_mesh(decode_draco_mesh(read_file(drc_path), drc_path.string()), cell_m, drc_path.string());
+  return canonical_ground_mesh(decode_draco_mesh(read_file(drc_path), drc_path.string()), cell_m,
+                               drc_path.string());
 }
 
 GroundMeshHeights::GroundMeshHeights(const TriangleMesh& mesh, double cell_m) : cell_m_(cell_m) {

@@ -20,7 +20,8 @@ fs::path log_file(const StageContext& context, const std::string& relative) {
   return context.log_dir / path;
 }
 
-void add_image_poses(const IngestShard& shard, std::size_t sweep_index, std::vector<Eigen::Vector2d>& points) {
+void add_image_poses(const IngestShard& shard, std::size_t sweep_index,
+                     std::vector<Eigen::Vector2d>& points) {
   if (sweep_index >= shard.sweeps.size()) return;  // the shard reader already rejects this
   for (const auto& [camera, image] : shard.sweeps[sweep_index].images) {
     if (!image) continue;
@@ -29,10 +30,13 @@ void add_image_poses(const IngestShard& shard, std::size_t sweep_index, std::vec
   }
 }
 
-nlohmann::json xyz(const Eigen::Vector3d& v) { return nlohmann::json::array({v.x(), v.y(), v.z()}); }
+nlohmann::json xyz(const Eigen::Vector3d& v) {
+  return nlohmann::json::array({v.x(), v.y(), v.z()});
+}
 
-nlohmann::json sidecar(const StageContext& context, const GroundMeshOptions& options, const MeshCentres& centres,
-                       const TriangleMesh& mesh, const GroundMeshStats& stats, const DracoEncoding& encoding) {
+nlohmann::json sidecar(const StageContext& context, const GroundMeshOptions& options,
+                       const MeshCentres& centres, const TriangleMesh& mesh, const GroundMeshStats& stats,
+                       const DracoEncoding& encoding) {
   const Eigen::AlignedBox3d box = bounding_box(mesh);
   return {{"schema", kGroundMeshSchemaName},
           {"schema_version", kGroundMeshSchemaVersion},
@@ -42,10 +46,14 @@ nlohmann::json sidecar(const StageContext& context, const GroundMeshOptions& opt
           {"cell_m", options.cell_m},
           {"neighbourhood_half_extent_m", options.half_extent_m},
           {"height_interpolation", "bilinear"},
-          {"order", "canonical after ortho::canonical_ground_mesh: vertices row-major over the lattice (y, then x "
-                    "ascending), cells likewise, per cell T1=(a,b,c), T2=(c,b,d); the raw Draco order is not kept"},
+          {"order",
+           "canonical after ortho::canonical_ground_mesh: vertices row-major over the lattice (y, then x "
+           "ascending), cells likewise, per cell T1=(a,b,c), T2=(c,b,d); the raw Draco order is not kept"},
           {"centres", {{"source", centres.source}, {"count", centres.points.size()}}},
-          {"cells", {{"covered", stats.cells_covered}, {"kept", stats.cells_kept}, {"unknown_height", stats.cells_unknown()}}},
+          {"cells",
+           {{"covered", stats.cells_covered},
+            {"kept", stats.cells_kept},
+            {"unknown_height", stats.cells_unknown()}}},
           {"vertices", mesh.vertices.size()},
           {"triangles", mesh.triangles.size()},
           {"bbox", {{"min", xyz(box.min())}, {"max", xyz(box.max())}}},
@@ -69,10 +77,12 @@ GroundMeshOptions GroundMeshOptions::from_config(const Config& config) {
   options.half_extent_m = config.get<double>("groundmesh.frame_neighbourhood_m");
   options.draco.position_bits = config.get<int>("groundmesh.draco_position_bits");
   options.draco.max_error_m = config.get<double>("groundmesh.max_error_m");
-  options.draco.encoding_speed = config.get_or<int>("groundmesh.draco_encoding_speed", options.draco.encoding_speed);
-  options.draco.decoding_speed = config.get_or<int>("groundmesh.draco_decoding_speed", options.draco.decoding_speed);
-  options.draco.method =
-      parse_draco_method(config.get_or<std::string>("groundmesh.draco_method", "edgebreaker"), config.origin());
+  options.draco.encoding_speed =
+      config.get_or<int>("groundmesh.draco_encoding_speed", options.draco.encoding_speed);
+  options.draco.decoding_speed =
+      config.get_or<int>("groundmesh.draco_decoding_speed", options.draco.decoding_speed);
+  options.draco.method = parse_draco_method(
+      config.get_or<std::string>("groundmesh.draco_method", "edgebreaker"), config.origin());
   TBV_CHECK(options.draco.position_bits >= 0 && options.draco.position_bits <= 30, config.origin(),
             "groundmesh.draco_position_bits must be 0 (auto) or 1..30, got {}", options.draco.position_bits);
   return options;
@@ -93,9 +103,11 @@ MeshCentres mesh_centres(const IngestShard& shard) {
   // A log without camera images has no casts: cover its whole posed trajectory instead, so the
   // mesh still exists for map-only checks and previews.
   for (const ShardSweep& sweep : shard.sweeps)
-    if (sweep.pose_available) centres.points.push_back(shard.city_SE3_ego(sweep.timestamp_ns).translation().head<2>());
+    if (sweep.pose_available)
+      centres.points.push_back(shard.city_SE3_ego(sweep.timestamp_ns).translation().head<2>());
   centres.source = "sweeps";
-  TBV_CHECK(!centres.points.empty(), shard.log_id, "no frame, warm-up cast or posed sweep to build a mesh around");
+  TBV_CHECK(!centres.points.empty(), shard.log_id,
+            "no frame, warm-up cast or posed sweep to build a mesh around");
   return centres;
 }
 
@@ -117,9 +129,11 @@ StageOutcome GroundMeshStage::run(const StageContext& context) {
   if (centres.source != "casts")
     spdlog::warn("{}: no casts (no camera images): the mesh covers every posed sweep", context.log_id);
   GroundMeshStats stats;
-  const TriangleMesh mesh = build_ground_mesh(raster, centres.points, options.half_extent_m, options.cell_m, &stats);
-  TBV_CHECK(!mesh.empty(), context.log_id, "no ground height is known within {} m of the trajectory ({} cells)",
-            options.half_extent_m, stats.cells_covered);
+  const TriangleMesh mesh =
+      build_ground_mesh(raster, centres.points, options.half_extent_m, options.cell_m, &stats);
+  TBV_CHECK(!mesh.empty(), context.log_id,
+            "no ground height is known within {} m of the trajectory ({} cells)", options.half_extent_m,
+            stats.cells_covered);
 
   const fs::path drc = context.staging_dir / kGroundMeshFile;
   const DracoEncoding encoding = encode_ground_mesh(mesh, options.cell_m, options.draco, drc.string());
@@ -139,9 +153,9 @@ StageOutcome GroundMeshStage::run(const StageContext& context) {
                      {"bytes", encoding.bytes.size()},
                      {"position_bits", encoding.position_bits},
                      {"max_roundtrip_error_m", encoding.max_error_m}};
-  outcome.summary_line =
-      fmt::format("{} triangles, {} vertices, {} B ({} bits), max round-trip error {:.3f} mm", mesh.triangles.size(),
-                  mesh.vertices.size(), encoding.bytes.size(), encoding.position_bits, encoding.max_error_m * 1000);
+  outcome.summary_line = fmt::format(
+      "{} triangles, {} vertices, {} B ({} bits), max round-trip error {:.3f} mm", mesh.triangles.size(),
+      mesh.vertices.size(), encoding.bytes.size(), encoding.position_bits, encoding.max_error_m * 1000);
   return outcome;
 }
 

@@ -47,7 +47,7 @@ View make_view(const CameraImage& image, const EmbreeScene& scene) {
 
 struct TileBox {
   int c0 = 0, c1 = 0, r0 = 0, r1 = 0;  // pixel ranges [c0, c1) x [r0, r1)
-  Eigen::Vector3d lo, hi;               // city box of the tile's ground points
+  Eigen::Vector3d lo, hi;              // city box of the tile's ground points
 };
 
 /// True when no pixel of the tile can be seen by the view (conservative).
@@ -143,14 +143,15 @@ void test_visibility(const EmbreeScene& scene, const View& view, const OrthoOpti
     context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
     rtcOccluded16(valid, scene.handle(), &context, &ray);
     for (int k = 0; k < 16; ++k)
-      if (valid[k] != 0 && ray.tfar[k] == -std::numeric_limits<float>::infinity()) visible[base + static_cast<std::size_t>(k)] = 0;
+      if (valid[k] != 0 && ray.tfar[k] == -std::numeric_limits<float>::infinity())
+        visible[base + static_cast<std::size_t>(k)] = 0;
   }
 }
 
 }  // namespace
 
-InverseProjector::InverseProjector(const TriangleMesh& city_mesh, const EmbreeScene& scene, const OrthoOptions& options,
-                                   const GroundRaster* raster)
+InverseProjector::InverseProjector(const TriangleMesh& city_mesh, const EmbreeScene& scene,
+                                   const OrthoOptions& options, const GroundRaster* raster)
     : mesh_(city_mesh), scene_(scene), options_(options), raster_(raster) {}
 
 HeightTable InverseProjector::height_table(const BevCanvas& canvas) const {
@@ -200,7 +201,8 @@ HeightTable InverseProjector::height_table(const BevCanvas& canvas) const {
           const double a1 = (q.x() * e2.y() - q.y() * e2.x()) / area;
           const double a2 = (e1.x() * q.y() - e1.y() * q.x()) / area;
           const double a0 = 1.0 - a1 - a2;
-          if (a0 * std::abs(area) < -eps || a1 * std::abs(area) < -eps || a2 * std::abs(area) < -eps) continue;
+          if (a0 * std::abs(area) < -eps || a1 * std::abs(area) < -eps || a2 * std::abs(area) < -eps)
+            continue;
           const double z = a0 * t.z[0] + a1 * t.z[1] + a2 * t.z[2];
           trow[c] = static_cast<std::int32_t>(t.index);
           if (raster_ != nullptr) {
@@ -215,8 +217,8 @@ HeightTable InverseProjector::height_table(const BevCanvas& canvas) const {
   return table;
 }
 
-void InverseProjector::render(const BevCanvas& canvas, const std::vector<const CameraImage*>& images, cv::Mat& rgb,
-                              cv::Mat& valid) const {
+void InverseProjector::render(const BevCanvas& canvas, const std::vector<const CameraImage*>& images,
+                              cv::Mat& rgb, cv::Mat& valid) const {
   const int n = canvas.size_px();
   rgb = cv::Mat(n, n, CV_8UC3, cv::Scalar(0, 0, 0));
   valid = cv::Mat(n, n, CV_8U, cv::Scalar(kValidNever));
@@ -256,7 +258,8 @@ void InverseProjector::render(const BevCanvas& canvas, const std::vector<const C
     std::vector<std::pair<double, std::size_t>> order;
     order.reserve(views.size());
     for (std::size_t i = 0; i < views.size(); ++i)
-      if (!culled(box, views[i], options_)) order.emplace_back((views[i].centre - tile_centre).squaredNorm(), i);
+      if (!culled(box, views[i], options_))
+        order.emplace_back((views[i].centre - tile_centre).squaredNorm(), i);
     std::sort(order.begin(), order.end());
     // The worst current best over the tile's ground pixels: a view whose best possible key in the
     // tile (footprint >= nearest distance / f, as |cos| <= 1) cannot beat it is skipped whole.
@@ -272,8 +275,9 @@ void InverseProjector::render(const BevCanvas& canvas, const std::vector<const C
     for (const auto& [distance, view_index] : order) {
       const View& view = views[view_index];
       const double nearest = (view.centre.cwiseMax(box.lo).cwiseMin(box.hi) - view.centre).norm();
-      const ObservationKey bound = observation_key(quantise_footprint(pixel_footprint_m(nearest, 1.0, view.focal)),
-                                                   view.image->sequence, view.image->camera_index);
+      const ObservationKey bound =
+          observation_key(quantise_footprint(pixel_footprint_m(nearest, 1.0, view.focal)),
+                          view.image->sequence, view.image->camera_index);
       if (bound >= worst) continue;
       candidates.clear();
       const cv::Mat& mask = view.image->mask;
@@ -292,7 +296,9 @@ void InverseProjector::render(const BevCanvas& canvas, const std::vector<const C
           const double d = delta.norm();
           if (d > options_.max_range_m || d < options_.min_range_m) continue;
           const int u0 = static_cast<int>(u), v0 = static_cast<int>(v);
-          if (masked_around(mask, u0, v0, std::min(u0 + 1, view.width - 1), std::min(v0 + 1, view.height - 1))) continue;
+          if (masked_around(mask, u0, v0, std::min(u0 + 1, view.width - 1),
+                            std::min(v0 + 1, view.height - 1)))
+            continue;
           const Eigen::Vector3f dir = (delta / d).cast<float>();
           const auto prim = static_cast<std::uint32_t>(table.tri.at<std::int32_t>(r, c));
           if (!scene_.front_facing(prim, dir)) continue;

@@ -16,7 +16,7 @@
 namespace tbv {
 namespace {
 
-constexpr int kTilePx = 32;    // cast work unit (pixels per side)
+constexpr int kTilePx = 32;     // cast work unit (pixels per side)
 constexpr int kPacketSide = 4;  // 4x4 = 16-ray packets
 constexpr int kAggregateBandRows = 8;
 
@@ -92,8 +92,8 @@ void cast_packet(const CastSetup& s, int col0, int row0, TileResult& out) {
     ++out.stats.rays;
     // PinholeCamera::pixel_ray's formula (ray through the centre of pixel (col, row), real
     // principal point), inlined in float for speed.
-    const Eigen::Vector3f d_cam(static_cast<float>((col - s.cx) * s.inv_fx), static_cast<float>((row - s.cy) * s.inv_fy),
-                                1.0f);
+    const Eigen::Vector3f d_cam(static_cast<float>((col - s.cx) * s.inv_fx),
+                                static_cast<float>((row - s.cy) * s.inv_fy), 1.0f);
     dirs[k] = (s.city_R_cam * d_cam).normalized();
     valid[k] = -1;
     any = true;
@@ -143,7 +143,8 @@ void cast_packet(const CastSetup& s, int col0, int row0, TileResult& out) {
 /// by (grow, gcol). Hits are bucketed by lattice row (stable counting sort), then each row is
 /// reduced on its own, rows in parallel, into a per-row slice of the output.
 void deduplicate(const std::vector<TileResult>& tiles, ImageHits& out) {
-  std::int32_t rmin = std::numeric_limits<std::int32_t>::max(), rmax = std::numeric_limits<std::int32_t>::min();
+  std::int32_t rmin = std::numeric_limits<std::int32_t>::max(),
+               rmax = std::numeric_limits<std::int32_t>::min();
   std::int32_t cmin = rmin, cmax = rmax;
   std::size_t total = 0;
   for (const TileResult& t : tiles)
@@ -184,7 +185,8 @@ void deduplicate(const std::vector<TileResult>& tiles, ImageHits& out) {
       hi = std::max(hi, h->gcol);
     }
     for (std::int32_t c = lo; c <= hi; ++c)
-      if (const RawHit* h = best[static_cast<std::size_t>(c - cmin)]) rows[r].push_back({h->gcol, h->footprint_q, h->rgb});
+      if (const RawHit* h = best[static_cast<std::size_t>(c - cmin)])
+        rows[r].push_back({h->gcol, h->footprint_q, h->rgb});
   });
   out.grow0 = rmin;
   out.rows.assign(height + 1, 0);
@@ -206,7 +208,9 @@ OrthoMode parse_ortho_mode(const std::string& name, const std::string& where) {
   fail(where, "key 'ortho.mode' must be raycast or inverse (got '{}')", name);
 }
 
-std::string to_string(OrthoMode mode) { return mode == OrthoMode::raycast ? "raycast" : "inverse"; }
+std::string to_string(OrthoMode mode) {
+  return mode == OrthoMode::raycast ? "raycast" : "inverse";
+}
 
 OrthoOptions OrthoOptions::from_config(const Config& config) {
   OrthoOptions o;
@@ -215,7 +219,8 @@ OrthoOptions OrthoOptions::from_config(const Config& config) {
   o.ring_buffer_per_camera = config.get_or<int>("ortho.ring_buffer_per_camera", o.ring_buffer_per_camera);
   o.max_range_m = config.get_or<double>("ortho.max_range_m", o.max_range_m);
   o.min_range_m = config.get_or<double>("ortho.min_range_m", o.min_range_m);
-  o.ground_filter_threshold_m = config.get_or<double>("ortho.ground_filter_threshold_m", o.ground_filter_threshold_m);
+  o.ground_filter_threshold_m =
+      config.get_or<double>("ortho.ground_filter_threshold_m", o.ground_filter_threshold_m);
   o.ground_filter = config.get_or<bool>("ortho.ground_filter", o.ground_filter);
   o.hole_fill_max_px = config.get_or<int>("ortho.hole_fill_max_px", o.hole_fill_max_px);
   o.output_format = config.get_or<std::string>("ortho.output_format", o.output_format);
@@ -225,15 +230,18 @@ OrthoOptions OrthoOptions::from_config(const Config& config) {
   o.occlusion_epsilon_m = config.get_or<double>("ortho.occlusion_epsilon_m", o.occlusion_epsilon_m);
   TBV_CHECK(o.ring_buffer_per_camera >= 1 && o.ring_buffer_per_camera <= 1000, where,
             "key 'ortho.ring_buffer_per_camera' must be in 1..1000");
-  TBV_CHECK(std::isfinite(o.max_range_m) && o.max_range_m > 0, where, "key 'ortho.max_range_m' must be positive");
+  TBV_CHECK(std::isfinite(o.max_range_m) && o.max_range_m > 0, where,
+            "key 'ortho.max_range_m' must be positive");
   TBV_CHECK(std::isfinite(o.min_range_m) && o.min_range_m > 0 && o.min_range_m < o.max_range_m, where,
             "key 'ortho.min_range_m' must be in (0, max_range_m)");
   TBV_CHECK(std::isfinite(o.ground_filter_threshold_m) && o.ground_filter_threshold_m >= 0, where,
             "key 'ortho.ground_filter_threshold_m' must be >= 0");
-  TBV_CHECK(o.hole_fill_max_px >= 0 && o.hole_fill_max_px <= 64, where, "key 'ortho.hole_fill_max_px' must be in 0..64");
+  TBV_CHECK(o.hole_fill_max_px >= 0 && o.hole_fill_max_px <= 64, where,
+            "key 'ortho.hole_fill_max_px' must be in 0..64");
   TBV_CHECK(o.output_format == "jpg" || o.output_format == "png", where,
             "key 'ortho.output_format' must be jpg or png (got '{}')", o.output_format);
-  TBV_CHECK(o.jpeg_quality >= 1 && o.jpeg_quality <= 100, where, "key 'ortho.jpeg_quality' must be in 1..100");
+  TBV_CHECK(o.jpeg_quality >= 1 && o.jpeg_quality <= 100, where,
+            "key 'ortho.jpeg_quality' must be in 1..100");
   TBV_CHECK(o.decode_scale == 0 || o.decode_scale == 1 || o.decode_scale == 2 || o.decode_scale == 4 ||
                 o.decode_scale == 8,
             where, "key 'ortho.decode_scale' must be 0 (auto), 1, 2, 4 or 8");
@@ -284,9 +292,10 @@ Eigen::Vector2i lattice_to_pixel(const BevCanvas& canvas, std::int32_t gcol, std
 ImageHits cast_image(const EmbreeScene& scene, const CameraImage& image, const GroundRaster* raster,
                      const OrthoOptions& options, const BevCanvasSpec& spec, CastStats* stats) {
   const PinholeCamera& camera = image.camera;
-  TBV_CHECK(image.rgb.type() == CV_8UC3 && image.rgb.cols == camera.width() && image.rgb.rows == camera.height(),
-            camera.name(), "image is {}x{} (type {}), camera is {}x{}", image.rgb.cols, image.rgb.rows,
-            image.rgb.type(), camera.width(), camera.height());
+  TBV_CHECK(
+      image.rgb.type() == CV_8UC3 && image.rgb.cols == camera.width() && image.rgb.rows == camera.height(),
+      camera.name(), "image is {}x{} (type {}), camera is {}x{}", image.rgb.cols, image.rgb.rows,
+      image.rgb.type(), camera.width(), camera.height());
   TBV_CHECK(image.mask.empty() || (image.mask.type() == CV_8U && image.mask.size() == image.rgb.size()),
             camera.name(), "the ego mask does not match the image");
   const SE3 city_SE3_cam = image.city_SE3_camera();
@@ -331,7 +340,8 @@ OrthoImageRenderer::OrthoImageRenderer(const TriangleMesh& city_mesh, const Orth
                                        const BevCanvasSpec& spec, const GroundRaster* raster)
     : options_(options), spec_(snapped(spec)), raster_(raster), mesh_(city_mesh), scene_(mesh_) {
   if (options_.mode == OrthoMode::inverse)
-    inverse_ = std::make_unique<InverseProjector>(mesh_, scene_, options_, options_.ground_filter ? raster_ : nullptr);
+    inverse_ = std::make_unique<InverseProjector>(mesh_, scene_, options_,
+                                                  options_.ground_filter ? raster_ : nullptr);
 }
 
 OrthoImageRenderer::~OrthoImageRenderer() = default;
@@ -385,7 +395,8 @@ OrthoImage OrthoImageRenderer::aggregate_hits(const BevCanvas& canvas) const {
       for (const ImageHits* h : lists) {
         const std::int64_t k = static_cast<std::int64_t>(row - origin.y()) - h->grow0;
         if (k < 0 || k + 1 >= static_cast<std::int64_t>(h->rows.size())) continue;
-        for (std::uint32_t s = h->rows[static_cast<std::size_t>(k)]; s < h->rows[static_cast<std::size_t>(k) + 1]; ++s) {
+        for (std::uint32_t s = h->rows[static_cast<std::size_t>(k)];
+             s < h->rows[static_cast<std::size_t>(k) + 1]; ++s) {
           const HitSample& sample = h->samples[s];
           const int col = sample.gcol + origin.x();
           if (col < 0 || col >= n) continue;

@@ -50,16 +50,16 @@ std::string to_string(OrthoMode mode);
 struct OrthoOptions {
   OrthoMode mode = OrthoMode::raycast;
   int ring_buffer_per_camera = 10;
-  double max_range_m = 25.0;           // camera centre -> ground point, Euclidean (3-D)
-  double min_range_m = 0.01;           // tnear: hits at or behind the camera are impossible
+  double max_range_m = 25.0;  // camera centre -> ground point, Euclidean (3-D)
+  double min_range_m = 0.01;  // tnear: hits at or behind the camera are impossible
   double ground_filter_threshold_m = 0.3;
-  bool ground_filter = true;           // needs a GroundRaster
-  int hole_fill_max_px = 8;            // 0 = no hole filling
-  std::string output_format = "jpg";   // jpg | png
+  bool ground_filter = true;          // needs a GroundRaster
+  int hole_fill_max_px = 8;           // 0 = no hole filling
+  std::string output_format = "jpg";  // jpg | png
   int jpeg_quality = 90;
-  int decode_scale = 0;                // 0 = auto per camera (see decode_scale_for), else 1, 2, 4, 8
-  std::string mask_dir = "masks";      // relative to the config file's folder; "" = no masks
-  double occlusion_epsilon_m = 0.01;   // inverse: the occlusion ray stops this short of the point
+  int decode_scale = 0;               // 0 = auto per camera (see decode_scale_for), else 1, 2, 4, 8
+  std::string mask_dir = "masks";     // relative to the config file's folder; "" = no masks
+  double occlusion_epsilon_m = 0.01;  // inverse: the occlusion ray stops this short of the point
 
   static OrthoOptions from_config(const Config& config);
 };
@@ -72,13 +72,13 @@ int decode_scale_for(const PinholeCamera& full_camera, const OrthoOptions& optio
 
 /// One camera image entering the ring buffers.
 struct CameraImage {
-  int camera_index = 0;         // position in the fixed camera order (the last tie-break)
-  std::uint32_t sequence = 0;   // cast number (larger = more recent; the second tie-break)
+  int camera_index = 0;        // position in the fixed camera order (the last tie-break)
+  std::uint32_t sequence = 0;  // cast number (larger = more recent; the second tie-break)
   std::int64_t timestamp_ns = 0;
-  PinholeCamera camera;         // intrinsics for THIS image's size (scaled if needed)
-  SE3 city_SE3_ego;             // pose at the image timestamp
-  cv::Mat rgb;                  // CV_8UC3, RGB
-  cv::Mat mask;                 // CV_8U, 255 = ego body (never used); empty = none
+  PinholeCamera camera;  // intrinsics for THIS image's size (scaled if needed)
+  SE3 city_SE3_ego;      // pose at the image timestamp
+  cv::Mat rgb;           // CV_8UC3, RGB
+  cv::Mat mask;          // CV_8U, 255 = ego body (never used); empty = none
 
   SE3 city_SE3_camera() const { return city_SE3_ego * camera.ego_SE3_camera(); }
 };
@@ -110,16 +110,18 @@ struct ImageHits {
   std::int32_t grow0 = 0;
   std::vector<std::uint32_t> rows;
   std::vector<HitSample> samples;
-  std::size_t bytes() const { return rows.size() * sizeof(std::uint32_t) + samples.size() * sizeof(HitSample); }
+  std::size_t bytes() const {
+    return rows.size() * sizeof(std::uint32_t) + samples.size() * sizeof(HitSample);
+  }
 };
 
 struct CastStats {
-  std::size_t rays = 0;         // unmasked pixels cast
-  std::size_t masked = 0;       // pixels skipped by the ego mask
-  std::size_t hits = 0;         // nearest front-facing hits within range
-  std::size_t back_face = 0;    // nearest hit on a back face (dropped)
-  std::size_t not_ground = 0;   // removed by the ground filter
-  std::size_t cells = 0;        // unique BEV cells kept
+  std::size_t rays = 0;        // unmasked pixels cast
+  std::size_t masked = 0;      // pixels skipped by the ego mask
+  std::size_t hits = 0;        // nearest front-facing hits within range
+  std::size_t back_face = 0;   // nearest hit on a back face (dropped)
+  std::size_t not_ground = 0;  // removed by the ground filter
+  std::size_t cells = 0;       // unique BEV cells kept
 };
 
 /// Global lattice index (gcol, grow) of a city point, computed with `canvas` (snapped rule):
@@ -138,7 +140,9 @@ struct OrthoImage {
   cv::Mat rgb;    // CV_8UC3 RGB, canvas size; black where never observed
   cv::Mat valid;  // CV_8U
   std::size_t observed = 0, filled = 0;
-  double observed_fraction() const { return static_cast<double>(observed) / static_cast<double>(rgb.total()); }
+  double observed_fraction() const {
+    return static_cast<double>(observed) / static_cast<double>(rgb.total());
+  }
   double valid_fraction() const {
     return static_cast<double>(observed + filled) / static_cast<double>(rgb.total());
   }

@@ -8,8 +8,8 @@
 #include <spdlog/spdlog.h>
 
 #include <algorithm>
-#include <cmath>
 #include <chrono>
+#include <cmath>
 #include <map>
 #include <optional>
 
@@ -95,11 +95,14 @@ class CameraSetups {
   const CameraSetup& decoded(const std::string& camera, cv::Size full_size, cv::Size decoded_size) {
     CameraSetup& s = entry(camera, full_size);
     if (s.mask.empty() || s.mask.size() != decoded_size) {
-      if (decoded_size != full_size) s.camera = s.camera.scaled(static_cast<double>(decoded_size.width) / full_size.width);
+      if (decoded_size != full_size)
+        s.camera = s.camera.scaled(static_cast<double>(decoded_size.width) / full_size.width);
       TBV_CHECK(s.camera.width() == decoded_size.width && s.camera.height() == decoded_size.height, camera,
-                "decoded size {}x{} does not match the scaled camera", decoded_size.width, decoded_size.height);
+                "decoded size {}x{} does not match the scaled camera", decoded_size.width,
+                decoded_size.height);
       const auto m = masks_.find(camera);
-      s.mask = m != masks_.end() ? m->second.rasterize(decoded_size) : cv::Mat(decoded_size, CV_8U, cv::Scalar(0));
+      s.mask =
+          m != masks_.end() ? m->second.rasterize(decoded_size) : cv::Mat(decoded_size, CV_8U, cv::Scalar(0));
     }
     return s;
   }
@@ -171,7 +174,7 @@ void write_preview(const StageContext& context, std::int64_t ts, const OrthoImag
 }  // namespace
 
 const std::vector<std::string>& ring_camera_order() {
-  static const std::vector<std::string> order{"ring_rear_left",   "ring_side_left",  "ring_front_left",
+  static const std::vector<std::string> order{"ring_rear_left",    "ring_side_left",   "ring_front_left",
                                               "ring_front_center", "ring_front_right", "ring_side_right",
                                               "ring_rear_right"};
   return order;
@@ -190,14 +193,16 @@ std::string sensor_file_name(std::int64_t timestamp_ns, const std::string& outpu
 }
 
 std::string OrthoStage::description() const {
-  return "Renders the BEV sensor image <ts>.sensor.jpg (+ <ts>.valid.png) of every frame from the ring buffers of "
+  return "Renders the BEV sensor image <ts>.sensor.jpg (+ <ts>.valid.png) of every frame from the ring "
+         "buffers of "
          "camera images, by ray casting onto the ground mesh (ortho.mode: raycast) or by inverse projection "
          "(ortho.mode: inverse).";
 }
 
 void OrthoStage::add_options(CLI::App& app) {
-  app.add_flag("--preview", preview_,
-               "Also write preview/<ts>.png: sensor | map | 50% blend (needs rasterize), else sensor | valid mask");
+  app.add_flag(
+      "--preview", preview_,
+      "Also write preview/<ts>.png: sensor | map | 50% blend (needs rasterize), else sensor | valid mask");
 }
 
 StageOutcome OrthoStage::run(const StageContext& context) {
@@ -215,7 +220,8 @@ StageOutcome OrthoStage::run(const StageContext& context) {
   const GroundMeshHeights mesh_heights(mesh, cell_m);
   std::optional<GroundRaster> raster;
   if (options.ground_filter && !shard.files.ground_height.empty() && !shard.files.sim2.empty()) {
-    const fs::path npy = context.log_dir / shard.files.ground_height, sim2 = context.log_dir / shard.files.sim2;
+    const fs::path npy = context.log_dir / shard.files.ground_height,
+                   sim2 = context.log_dir / shard.files.sim2;
     raster = GroundRaster::load(npy, sim2);
     outcome.inputs.push_back(digest_file(npy, context.log_dir));
     outcome.inputs.push_back(digest_file(sim2, context.log_dir));
@@ -223,7 +229,8 @@ StageOutcome OrthoStage::run(const StageContext& context) {
     spdlog::warn("{}: no ground raster in the shard: the ground filter is off", context.log_id);
   }
   const fs::path mask_dir = resolve_mask_dir(context.config, options.mask_dir);
-  CameraSetups setups(shard, options, spec.resolution_m_per_px, load_ego_masks(mask_dir, shard.required_cameras));
+  CameraSetups setups(shard, options, spec.resolution_m_per_px,
+                      load_ego_masks(mask_dir, shard.required_cameras));
 
   OrthoImageRenderer renderer(mesh, options, spec, raster ? &*raster : nullptr);
   if (preview_) fs::create_directories(context.staging_dir / "preview");
@@ -251,7 +258,8 @@ StageOutcome OrthoStage::run(const StageContext& context) {
       wanted.emplace_back(camera, *image);
     }
     std::sort(wanted.begin(), wanted.end(), [&](const auto& a, const auto& b) {
-      return camera_order_index(a.first, shard.required_cameras) < camera_order_index(b.first, shard.required_cameras);
+      return camera_order_index(a.first, shard.required_cameras) <
+             camera_order_index(b.first, shard.required_cameras);
     });
     std::vector<std::string> bytes(wanted.size());
     std::vector<cv::Size> sizes(wanted.size());
@@ -266,7 +274,8 @@ StageOutcome OrthoStage::run(const StageContext& context) {
     std::vector<cv::Mat> decoded(wanted.size());
     const auto decode_start = std::chrono::steady_clock::now();
     oneapi::tbb::parallel_for(std::size_t{0}, wanted.size(), [&](std::size_t k) {
-      decoded[k] = image::decode_jpeg(bytes[k], (context.log_dir / wanted[k].second.path).string(), scales[k]);
+      decoded[k] =
+          image::decode_jpeg(bytes[k], (context.log_dir / wanted[k].second.path).string(), scales[k]);
     });
     renderer.times().decode_ms += ms_since(decode_start);
     for (std::size_t k = 0; k < wanted.size(); ++k) {
@@ -301,7 +310,8 @@ StageOutcome OrthoStage::run(const StageContext& context) {
     renderer.times().encode_ms += ms_since(encode_start);
     if (preview_) write_preview(context, frame.timestamp_ns, ortho);
     const double total = static_cast<double>(ortho.rgb.total());
-    const auto [ground_fraction, valid_of_ground] = ground_coverage(mesh_heights, BevCanvas(ego, spec), ortho.valid);
+    const auto [ground_fraction, valid_of_ground] =
+        ground_coverage(mesh_heights, BevCanvas(ego, spec), ortho.valid);
     coverage_sum += ortho.valid_fraction();
     frames.push_back({{"index", frame.index},
                       {"timestamp_ns", frame.timestamp_ns},
@@ -315,8 +325,9 @@ StageOutcome OrthoStage::run(const StageContext& context) {
                       {"valid_fraction", ortho.valid_fraction()},
                       {"ground_fraction", ground_fraction},
                       {"valid_of_ground_fraction", valid_of_ground}});
-    progress.step(fmt::format("{:.1f}% observed, {:.1f}% filled, {:.1f}% of the ground", 100.0 * ortho.observed / total,
-                              100.0 * ortho.filled / total, 100.0 * valid_of_ground));
+    progress.step(fmt::format("{:.1f}% observed, {:.1f}% filled, {:.1f}% of the ground",
+                              100.0 * ortho.observed / total, 100.0 * ortho.filled / total,
+                              100.0 * valid_of_ground));
   }
 
   const CastStats& cs = renderer.cast_stats();
@@ -336,15 +347,19 @@ StageOutcome OrthoStage::run(const StageContext& context) {
 
   const double n = std::max<double>(1.0, static_cast<double>(frames.size()));
   const PhaseTimes& t = renderer.times();
-  outcome.summary = {{"frames", frames.size()},  {"casts", casts},
-                     {"images", images_used},     {"images_missing", images_missing},
-                     {"mode", to_string(options.mode)}, {"mean_valid_fraction", coverage_sum / n},
-                     {"rays", cs.rays},           {"ground_hits", cs.hits}};
-  outcome.summary_line =
-      fmt::format("{} frames from {} casts ({} images), mean coverage {:.1f}%; per frame: decode {:.0f} ms, cast {:.0f} "
-                  "ms, aggregate {:.0f} ms, fill {:.0f} ms, encode {:.0f} ms",
-                  frames.size(), casts, images_used, 100.0 * coverage_sum / n, t.decode_ms / n, t.cast_ms / n,
-                  t.aggregate_ms / n, t.fill_ms / n, t.encode_ms / n);
+  outcome.summary = {{"frames", frames.size()},
+                     {"casts", casts},
+                     {"images", images_used},
+                     {"images_missing", images_missing},
+                     {"mode", to_string(options.mode)},
+                     {"mean_valid_fraction", coverage_sum / n},
+                     {"rays", cs.rays},
+                     {"ground_hits", cs.hits}};
+  outcome.summary_line = fmt::format(
+      "{} frames from {} casts ({} images), mean coverage {:.1f}%; per frame: decode {:.0f} ms, cast {:.0f} "
+      "ms, aggregate {:.0f} ms, fill {:.0f} ms, encode {:.0f} ms",
+      frames.size(), casts, images_used, 100.0 * coverage_sum / n, t.decode_ms / n, t.cast_ms / n,
+      t.aggregate_ms / n, t.fill_ms / n, t.encode_ms / n);
   return outcome;
 }
 

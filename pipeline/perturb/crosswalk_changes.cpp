@@ -24,7 +24,8 @@ Perturbation impossible(std::string reason, int attempts = 0) {
 }
 
 Polyline2 crossing_hull(const PedestrianCrossing& c) {
-  return convex_hull({c.edge1[0].head<2>(), c.edge1[1].head<2>(), c.edge2[0].head<2>(), c.edge2[1].head<2>()});
+  return convex_hull(
+      {c.edge1[0].head<2>(), c.edge1[1].head<2>(), c.edge2[0].head<2>(), c.edge2[1].head<2>()});
 }
 
 /// Where a crosswalk's pixels can be: its 4 vertices and the rectangle the rasterizer fits.
@@ -146,20 +147,35 @@ Perturbation insert_crosswalk(const LocalMap& base, const PerturbOptions& option
     p.map.crossings.push_back(LocalCrossing{*d.crossing, true});
     return p;
   }
-  return impossible(fmt::format("no valid crosswalk after {} attempts", options.max_attempts), options.max_attempts);
+  return impossible(fmt::format("no valid crosswalk after {} attempts", options.max_attempts),
+                    options.max_attempts);
 }
 
-Perturbation apply_change(ChangeType type, const LocalMap& base, const PerturbOptions& options, std::uint64_t seed) {
+Perturbation apply_change(ChangeType type, const LocalMap& base, const PerturbOptions& options,
+                          std::uint64_t seed) {
   PerturbRng rng(seed);
   Perturbation p;
   switch (type) {
-    case ChangeType::DeleteCrosswalk: p = delete_crosswalk(base, options, rng); break;
-    case ChangeType::InsertCrosswalk: p = insert_crosswalk(base, options, rng); break;
-    case ChangeType::ChangeLaneMarkingColor: p = change_lane_marking_color(base, options, rng); break;
-    case ChangeType::DeleteLaneMarking: p = delete_lane_marking(base, options, rng); break;
-    case ChangeType::AddBikeLane: p = add_bike_lane(base, options, rng); break;
-    case ChangeType::ChangeLaneBoundaryDashSolid: p = change_lane_boundary_dash_solid(base, options, rng); break;
-    case ChangeType::NoChange: fail("perturb", "no_change is not a synthetic change");
+    case ChangeType::DeleteCrosswalk:
+      p = delete_crosswalk(base, options, rng);
+      break;
+    case ChangeType::InsertCrosswalk:
+      p = insert_crosswalk(base, options, rng);
+      break;
+    case ChangeType::ChangeLaneMarkingColor:
+      p = change_lane_marking_color(base, options, rng);
+      break;
+    case ChangeType::DeleteLaneMarking:
+      p = delete_lane_marking(base, options, rng);
+      break;
+    case ChangeType::AddBikeLane:
+      p = add_bike_lane(base, options, rng);
+      break;
+    case ChangeType::ChangeLaneBoundaryDashSolid:
+      p = change_lane_boundary_dash_solid(base, options, rng);
+      break;
+    case ChangeType::NoChange:
+      fail("perturb", "no_change is not a synthetic change");
   }
   p.type = type;
   p.seed = seed;

@@ -10,13 +10,15 @@ namespace tbv {
 
 using nlohmann::json;
 
-std::vector<Perturbation> perturb_frame(const LocalMap& base, const PerturbOptions& options, const std::string& log_id,
-                                        std::int64_t timestamp_ns, const std::string& perturb_config_hash) {
+std::vector<Perturbation> perturb_frame(const LocalMap& base, const PerturbOptions& options,
+                                        const std::string& log_id, std::int64_t timestamp_ns,
+                                        const std::string& perturb_config_hash) {
   std::vector<Perturbation> out;
   out.reserve(kSyntheticChanges.size());
   for (const ChangeType type : kSyntheticChanges)
-    out.push_back(apply_change(type, base, options,
-                               perturbation_seed(log_id, timestamp_ns, class_index(type), perturb_config_hash)));
+    out.push_back(
+        apply_change(type, base, options,
+                     perturbation_seed(log_id, timestamp_ns, class_index(type), perturb_config_hash)));
   return out;
 }
 
@@ -40,7 +42,9 @@ void PerturbYields::merge(const PerturbYields& other) {
   }
 }
 
-int PerturbYields::examples(ChangeType type) const { return examples_[class_index(type)]; }
+int PerturbYields::examples(ChangeType type) const {
+  return examples_[class_index(type)];
+}
 
 double PerturbYields::share(ChangeType type) const {
   return frames_ == 0 ? 0.0 : static_cast<double>(examples(type)) / frames_;
@@ -61,7 +65,10 @@ json PerturbYields::to_json(const std::string& log_id) const {
                      {"share_of_frames", share(type)},
                      {"impossible", reasons}});
   }
-  return {{"format", "tbvgen.perturb_yields/1"}, {"log_id", log_id}, {"frames", frames_}, {"change_types", types}};
+  return {{"format", "tbvgen.perturb_yields/1"},
+          {"log_id", log_id},
+          {"frames", frames_},
+          {"change_types", types}};
 }
 
 json PerturbYields::summary_json() const {
@@ -97,15 +104,17 @@ void outline_box(cv::Mat& tile, const Eigen::AlignedBox2d& box, const BevCanvas&
   const double scale = static_cast<double>(tile.cols) / canvas.size_px();
   const Eigen::Vector2d a = canvas.city_to_pixel(box.min()) * scale;
   const Eigen::Vector2d b = canvas.city_to_pixel(box.max()) * scale;
-  const auto clampi = [&](double v) { return static_cast<int>(std::lround(std::clamp(v, -1.0, tile.cols + 1.0))); };
+  const auto clampi = [&](double v) {
+    return static_cast<int>(std::lround(std::clamp(v, -1.0, tile.cols + 1.0)));
+  };
   cv::rectangle(tile, cv::Point(clampi(std::min(a.x(), b.x())) - 3, clampi(std::min(a.y(), b.y())) - 3),
-                cv::Point(clampi(std::max(a.x(), b.x())) + 3, clampi(std::max(a.y(), b.y())) + 3), kMagenta, 2,
-                cv::LINE_8);
+                cv::Point(clampi(std::max(a.x(), b.x())) + 3, clampi(std::max(a.y(), b.y())) + 3), kMagenta,
+                2, cv::LINE_8);
 }
 
 void caption(cv::Mat& tile, const std::string& text, int row) {
-  cv::putText(tile, text, cv::Point(6, 18 + 18 * row), cv::FONT_HERSHEY_SIMPLEX, 0.45, cv::Scalar(255, 255, 0), 1,
-              cv::LINE_8);
+  cv::putText(tile, text, cv::Point(6, 18 + 18 * row), cv::FONT_HERSHEY_SIMPLEX, 0.45,
+              cv::Scalar(255, 255, 0), 1, cv::LINE_8);
 }
 
 }  // namespace

@@ -17,8 +17,9 @@ namespace tbv {
 
 /// The six perturbations of the local map `base` of one frame, in kSyntheticChanges order, each
 /// seeded by perturbation_seed(log_id, timestamp_ns, class index, perturb_config_hash).
-std::vector<Perturbation> perturb_frame(const LocalMap& base, const PerturbOptions& options, const std::string& log_id,
-                                        std::int64_t timestamp_ns, const std::string& perturb_config_hash);
+std::vector<Perturbation> perturb_frame(const LocalMap& base, const PerturbOptions& options,
+                                        const std::string& log_id, std::int64_t timestamp_ns,
+                                        const std::string& perturb_config_hash);
 
 /// Frames x change type counts of one log (the paper's Appendix J table).
 class PerturbYields {

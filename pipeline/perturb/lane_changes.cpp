@@ -53,7 +53,8 @@ Perturbation impossible(std::string reason) {
 
 /// The markings of the local map with a sample within the non-fringe radius that `keep` accepts.
 template <typename Keep>
-std::vector<LocalLaneMarking> nonfringe_markings(const LocalMap& local, const PerturbOptions& options, Keep keep) {
+std::vector<LocalLaneMarking> nonfringe_markings(const LocalMap& local, const PerturbOptions& options,
+                                                 Keep keep) {
   std::vector<LocalLaneMarking> out;
   for (LocalLaneMarking& m : local.lane_markings())
     if (keep(m.mark_type) && any_sample_within_linf(m.polyline, local.centre(), options.nonfringe_m))
@@ -63,8 +64,8 @@ std::vector<LocalLaneMarking> nonfringe_markings(const LocalMap& local, const Pe
 
 /// Edits every propagated side of a walk from the chosen marking with `edit` and records it.
 template <typename Edit>
-Perturbation edit_walk(const LocalMap& base, const LocalLaneMarking& seed_marking, int walk_length, PerturbRng& rng,
-                       Edit edit) {
+Perturbation edit_walk(const LocalMap& base, const LocalLaneMarking& seed_marking, int walk_length,
+                       PerturbRng& rng, Edit edit) {
   Perturbation p;
   p.ok = true;
   p.attempts = 1;
@@ -91,13 +92,15 @@ Perturbation edit_walk(const LocalMap& base, const LocalLaneMarking& seed_markin
 template <typename Table>
 Perturbation retype_marking(const LocalMap& base, const PerturbOptions& options, PerturbRng& rng, Table table,
                             const std::string& no_candidate_reason) {
-  const auto candidates = nonfringe_markings(base, options, [&](LaneMarkType t) { return !table(t).empty(); });
+  const auto candidates =
+      nonfringe_markings(base, options, [&](LaneMarkType t) { return !table(t).empty(); });
   if (candidates.empty()) return impossible(no_candidate_reason);
   const LocalLaneMarking& chosen = candidates[rng.index(candidates.size())];
   const std::span<const LaneMarkType> substitutes = table(chosen.mark_type);
   const LaneMarkType new_type = substitutes[rng.index(substitutes.size())];
-  Perturbation p = edit_walk(base, chosen, options.walk_length, rng,
-                             [&](LocalLane& lane, BoundarySide side) { mark_of(lane.lane, side) = new_type; });
+  Perturbation p = edit_walk(base, chosen, options.walk_length, rng, [&](LocalLane& lane, BoundarySide side) {
+    mark_of(lane.lane, side) = new_type;
+  });
   p.parameters["new_mark_type"] = std::string(to_string(new_type));
   p.parameters["candidates"] = candidates.size();
   return p;
@@ -110,8 +113,9 @@ bool is_road_edge_lane(const LocalMap& local, std::int64_t id) {
 
 /// The lane split at its centreline: the original id keeps the left (VEHICLE) half, the new
 /// BIKE lane takes the right half; the new boundary between them is SOLID_WHITE.
-void split_lane(LocalMap& map, std::int64_t id, std::int64_t bike_id, std::optional<std::int64_t> previous_bike,
-                std::optional<std::int64_t> next_bike, Perturbation& p) {
+void split_lane(LocalMap& map, std::int64_t id, std::int64_t bike_id,
+                std::optional<std::int64_t> previous_bike, std::optional<std::int64_t> next_bike,
+                Perturbation& p) {
   LocalLane& local_lane = *map.find_lane(id);
   LaneSegment& lane = local_lane.lane;
   p.old_state.push_back(lane_json(lane));
@@ -157,16 +161,19 @@ void overlay_bike_lane(LocalMap& map, std::int64_t id, std::int64_t bike_id, Per
 
 }  // namespace
 
-std::string_view side_name(BoundarySide side) { return side == BoundarySide::Left ? "left" : "right"; }
+std::string_view side_name(BoundarySide side) {
+  return side == BoundarySide::Left ? "left" : "right";
+}
 
-std::vector<std::int64_t> successor_walk(const LocalMap& local, std::int64_t start, int length, PerturbRng& rng,
-                                         bool (*accept)(const LocalMap&, std::int64_t)) {
+std::vector<std::int64_t> successor_walk(const LocalMap& local, std::int64_t start, int length,
+                                         PerturbRng& rng, bool (*accept)(const LocalMap&, std::int64_t)) {
   std::vector<std::int64_t> path = {start};
   while (static_cast<int>(path.size()) < length) {
     const LocalLane* last = local.find_lane(path.back());
     if (last == nullptr || last->lane.successors.empty()) break;
     const auto& successors = last->lane.successors;
-    if (!std::all_of(successors.begin(), successors.end(), [&](std::int64_t s) { return local.contains_lane(s); }))
+    if (!std::all_of(successors.begin(), successors.end(),
+                     [&](std::int64_t s) { return local.contains_lane(s); }))
       break;
     const std::int64_t next = successors[rng.index(successors.size())];
     if (std::find(path.begin(), path.end(), next) != path.end()) break;
@@ -219,15 +226,18 @@ Perturbation delete_lane_marking(const LocalMap& base, const PerturbOptions& opt
 }
 
 Perturbation change_lane_marking_color(const LocalMap& base, const PerturbOptions& options, PerturbRng& rng) {
-  return retype_marking(base, options, rng, [](LaneMarkType t) { return colour_substitutes(t); },
-                        "no non-fringe marking with a colour substitute");
+  return retype_marking(
+      base, options, rng, [](LaneMarkType t) { return colour_substitutes(t); },
+      "no non-fringe marking with a colour substitute");
 }
 
-Perturbation change_lane_boundary_dash_solid(const LocalMap& base, const PerturbOptions& options, PerturbRng& rng) {
+Perturbation change_lane_boundary_dash_solid(const LocalMap& base, const PerturbOptions& options,
+                                             PerturbRng& rng) {
   const bool implicit = options.structure_change_allows_implicit;
-  return retype_marking(base, options, rng, [&](LaneMarkType t) { return structure_substitutes(t, implicit); },
-                        implicit ? "no non-fringe marking with a dash/solid substitute"
-                                 : "no painted non-fringe marking with a dash/solid substitute");
+  return retype_marking(
+      base, options, rng, [&](LaneMarkType t) { return structure_substitutes(t, implicit); },
+      implicit ? "no non-fringe marking with a dash/solid substitute"
+               : "no painted non-fringe marking with a dash/solid substitute");
 }
 
 Perturbation add_bike_lane(const LocalMap& base, const PerturbOptions& options, PerturbRng& rng) {
@@ -246,7 +256,8 @@ Perturbation add_bike_lane(const LocalMap& base, const PerturbOptions& options, 
     rightmost = rightmost_lane(base, seed_lane);
   }
   if (!rightmost) {
-    Perturbation p = impossible(fmt::format("no rightmost lane in the local map after {} attempts", attempts));
+    Perturbation p =
+        impossible(fmt::format("no rightmost lane in the local map after {} attempts", attempts));
     p.attempts = attempts;
     return p;
   }

@@ -14,7 +14,9 @@ json polyline_json(const Polyline3& polyline) {
 
 namespace {
 
-json optional_id(const std::optional<std::int64_t>& id) { return id ? json(*id) : json(nullptr); }
+json optional_id(const std::optional<std::int64_t>& id) {
+  return id ? json(*id) : json(nullptr);
+}
 
 }  // namespace
 

@@ -17,10 +17,10 @@ enum class BikeLaneStyle {
 std::string_view to_string(BikeLaneStyle style);
 
 struct PerturbOptions {
-  double nonfringe_m = 15.0;        // perturb.fringe_m: "non-fringe" = a sample within this (l-inf)
-  int walk_length = 3;              // successor walk for the marking changes
+  double nonfringe_m = 15.0;  // perturb.fringe_m: "non-fringe" = a sample within this (l-inf)
+  int walk_length = 3;        // successor walk for the marking changes
   int bike_lane_walk_length = 5;
-  int max_attempts = 100;           // every type gives up (status impossible) after this many
+  int max_attempts = 100;  // every type gives up (status impossible) after this many
   double crosswalk_intersection_weight = 0.9;
   double crosswalk_other_weight = 0.2;
   int crosswalk_centerline_points = 50;

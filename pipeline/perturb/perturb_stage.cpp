@@ -66,7 +66,8 @@ StageOutcome PerturbStage::run(const StageContext& context) {
     for (std::size_t c = 0; c < changes.size(); ++c) {
       const Perturbation& p = changes[c];
       const std::string stem = fmt::format("{}.{}", ts, to_string(p.type));
-      write_file_atomic(context.staging_dir / (stem + ".json"), sidecar_json(p, context.log_id, ts, ego).dump(2) + "\n");
+      write_file_atomic(context.staging_dir / (stem + ".json"),
+                        sidecar_json(p, context.log_id, ts, ego).dump(2) + "\n");
       if (!p.ok) continue;
       start = Clock::now();
       rasters[c] = rasterizer.render(p.map, canvas);

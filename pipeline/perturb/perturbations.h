@@ -40,8 +40,8 @@ struct Perturbation {
   bool ok = false;
   std::string reason;  // why it is impossible (empty when ok)
   std::uint64_t seed = 0;
-  int attempts = 0;    // candidate draws made (0 when impossible before any draw)
-  LocalMap map;        // the edited copy of the local map (only meaningful when ok)
+  int attempts = 0;                       // candidate draws made (0 when impossible before any draw)
+  LocalMap map;                           // the edited copy of the local map (only meaningful when ok)
   std::vector<std::int64_t> entities;     // affected lane / crosswalk ids (the walk order for lanes)
   std::vector<BoundaryRef> edited_sides;  // lane-marking changes: every boundary side edited
   nlohmann::json parameters = nlohmann::json::object();  // the draws (chosen seed entity, k, width...)
@@ -51,12 +51,14 @@ struct Perturbation {
 };
 
 /// Applies one change to a copy of `base` with PerturbRng(seed).
-Perturbation apply_change(ChangeType type, const LocalMap& base, const PerturbOptions& options, std::uint64_t seed);
+Perturbation apply_change(ChangeType type, const LocalMap& base, const PerturbOptions& options,
+                          std::uint64_t seed);
 
 // The individual changes (apply_change sets type and seed and calls one of these).
 Perturbation delete_lane_marking(const LocalMap& base, const PerturbOptions& options, PerturbRng& rng);
 Perturbation change_lane_marking_color(const LocalMap& base, const PerturbOptions& options, PerturbRng& rng);
-Perturbation change_lane_boundary_dash_solid(const LocalMap& base, const PerturbOptions& options, PerturbRng& rng);
+Perturbation change_lane_boundary_dash_solid(const LocalMap& base, const PerturbOptions& options,
+                                             PerturbRng& rng);
 Perturbation add_bike_lane(const LocalMap& base, const PerturbOptions& options, PerturbRng& rng);
 Perturbation delete_crosswalk(const LocalMap& base, const PerturbOptions& options, PerturbRng& rng);
 Perturbation insert_crosswalk(const LocalMap& base, const PerturbOptions& options, PerturbRng& rng);
@@ -66,7 +68,8 @@ Perturbation insert_crosswalk(const LocalMap& base, const PerturbOptions& option
 /// Successor walk from `start`: while shorter than `length`, the last lane has successors and
 /// EVERY successor is in the local map, append one chosen uniformly. Stops early (instead of
 /// looping) when the chosen successor is already on the path or `accept` rejects it.
-std::vector<std::int64_t> successor_walk(const LocalMap& local, std::int64_t start, int length, PerturbRng& rng,
+std::vector<std::int64_t> successor_walk(const LocalMap& local, std::int64_t start, int length,
+                                         PerturbRng& rng,
                                          bool (*accept)(const LocalMap&, std::int64_t) = nullptr);
 /// The sides a marking change edits for a path and a side S: each path lane's S side, and the
 /// shared side of its S neighbour when that neighbour is in the local map (its opposite side if

@@ -15,7 +15,9 @@ std::uint64_t splitmix64(std::uint64_t& x) {
   return z ^ (z >> 31);
 }
 
-std::uint64_t rotl(std::uint64_t x, int k) { return (x << k) | (x >> (64 - k)); }
+std::uint64_t rotl(std::uint64_t x, int k) {
+  return (x << k) | (x >> (64 - k));
+}
 
 }  // namespace
 
@@ -36,7 +38,9 @@ std::uint64_t PerturbRng::next() {
   return result;
 }
 
-double PerturbRng::uniform01() { return static_cast<double>(next() >> 11) * 0x1.0p-53; }
+double PerturbRng::uniform01() {
+  return static_cast<double>(next() >> 11) * 0x1.0p-53;
+}
 
 std::size_t PerturbRng::index(std::size_t n) {
   // Rejection keeps the draw exactly uniform for any n.

@@ -31,14 +31,16 @@ BevCanvas::BevCanvas(const Eigen::Vector2d& ego_xy, const BevCanvasSpec& spec)
   TBV_CHECK(std::isfinite(ego_xy.x()) && std::isfinite(ego_xy.y()), "bev canvas",
             "ego position ({}, {}) is not finite", ego_xy.x(), ego_xy.y());
   const double half_px = std::round(spec.half_extent_m / resolution_);
-  TBV_CHECK(2.0 * half_px + 1.0 <= kMaxCanvasPx, "bev canvas",
-            "{} m at {} m/px gives a canvas over {} px", spec.half_extent_m, resolution_, kMaxCanvasPx);
+  TBV_CHECK(2.0 * half_px + 1.0 <= kMaxCanvasPx, "bev canvas", "{} m at {} m/px gives a canvas over {} px",
+            spec.half_extent_m, resolution_, kMaxCanvasPx);
   half_px_ = static_cast<int>(half_px);
   centre_index_ = {centre_index_of(ego_xy.x(), resolution_, spec.centre_rule),
                    centre_index_of(ego_xy.y(), resolution_, spec.centre_rule)};
 }
 
-Eigen::Vector2d BevCanvas::centre() const { return centre_index_ * resolution_; }
+Eigen::Vector2d BevCanvas::centre() const {
+  return centre_index_ * resolution_;
+}
 
 // Computed as (x / r - centre_index) so that two canvases on the same lattice map one city point
 // to positions differing by an exact integer: x / r is the same double for both.

@@ -28,7 +28,9 @@ PixelBox clip_box(const BevCanvas& canvas, double margin) {
   return {-margin, canvas.size_px() - 1.0 + margin};
 }
 
-cv::Scalar scalar_of(Rgb colour) { return cv::Scalar(colour.r, colour.g, colour.b); }
+cv::Scalar scalar_of(Rgb colour) {
+  return cv::Scalar(colour.r, colour.g, colour.b);
+}
 
 // Pixel coordinates of every vertex; false if any is not finite.
 bool to_pixels(const BevCanvas& canvas, const Polyline2& city, Polyline2& pixels) {
@@ -96,7 +98,6 @@ Polyline2 clip_pass(const Polyline2& ring, Inside inside, Cross crossing) {
   return out;
 }
 
-
 // Runs of consecutive visible pieces of a pixel polyline clipped to the box (Liang-Barsky);
 // a clipped end closes its run.
 std::vector<Polyline2> visible_runs(const Polyline2& pixels, const PixelBox& box) {
@@ -135,7 +136,8 @@ Polyline2 disc(const Eigen::Vector2d& centre, double radius) {
 // is under 0.05 px wide for a 12 px line.
 constexpr double kStraightJoin = 0.5 * std::numbers::pi / 180.0;
 
-bool needs_round_join(const Eigen::Vector2d& before, const Eigen::Vector2d& at, const Eigen::Vector2d& after) {
+bool needs_round_join(const Eigen::Vector2d& before, const Eigen::Vector2d& at,
+                      const Eigen::Vector2d& after) {
   const Eigen::Vector2d u = at - before;
   const Eigen::Vector2d v = after - at;
   const double angle = std::atan2(std::abs(u.x() * v.y() - u.y() * v.x()), u.dot(v));
@@ -193,10 +195,14 @@ Polyline2 clip_ring_to_box(const Polyline2& ring, double lo, double hi) {
       return Eigen::Vector2d(a.x() + t * (b.x() - a.x()), y);
     };
   };
-  Polyline2 out = clip_pass(ring, [lo](const auto& p) { return p.x() >= lo; }, at_x(lo));
-  out = clip_pass(out, [hi](const auto& p) { return p.x() <= hi; }, at_x(hi));
-  out = clip_pass(out, [lo](const auto& p) { return p.y() >= lo; }, at_y(lo));
-  out = clip_pass(out, [hi](const auto& p) { return p.y() <= hi; }, at_y(hi));
+  Polyline2 out = clip_pass(
+      ring, [lo](const auto& p) { return p.x() >= lo; }, at_x(lo));
+  out = clip_pass(
+      out, [hi](const auto& p) { return p.x() <= hi; }, at_x(hi));
+  out = clip_pass(
+      out, [lo](const auto& p) { return p.y() >= lo; }, at_y(lo));
+  out = clip_pass(
+      out, [hi](const auto& p) { return p.y() <= hi; }, at_y(hi));
   return out;
 }
 
@@ -213,7 +219,9 @@ BevPainter::~BevPainter() {
   if (coverage_) release_raster(std::move(coverage_));
 }
 
-bool BevPainter::fill_polygon(const Polyline2& ring, Rgb colour) { return fill_polygons({ring}, colour) > 0; }
+bool BevPainter::fill_polygon(const Polyline2& ring, Rgb colour) {
+  return fill_polygons({ring}, colour) > 0;
+}
 
 int BevPainter::fill_polygons(const std::vector<Polyline2>& rings, Rgb colour) {
   const PixelBox box = clip_box(canvas_, kClipMarginPx);

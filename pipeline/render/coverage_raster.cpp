@@ -138,7 +138,8 @@ void CoverageRaster::commit_max() {
 
 float CoverageRaster::coverage(int col, int row) const {
   if (col < 0 || col >= width_ || row < 0 || row >= height_) return 0.0f;
-  return shape_[static_cast<std::size_t>(row) * static_cast<std::size_t>(stride_) + static_cast<std::size_t>(col)];
+  return shape_[static_cast<std::size_t>(row) * static_cast<std::size_t>(stride_) +
+                static_cast<std::size_t>(col)];
 }
 
 namespace {
@@ -158,10 +159,12 @@ inline void blend(std::uint8_t* px, int channels, const float* target, float c) 
 }  // namespace
 
 void CoverageRaster::composite(cv::Mat& image, Rgb colour) {
-  TBV_CHECK(image.rows == height_ && image.cols == width_ && (image.type() == CV_8UC3 || image.type() == CV_8UC1),
-            "coverage raster", "image must be CV_8UC3 or CV_8UC1 of {}x{}", width_, height_);
+  TBV_CHECK(
+      image.rows == height_ && image.cols == width_ && (image.type() == CV_8UC3 || image.type() == CV_8UC1),
+      "coverage raster", "image must be CV_8UC3 or CV_8UC1 of {}x{}", width_, height_);
   const int channels = image.channels();
-  const float target[3] = {static_cast<float>(colour.r), static_cast<float>(colour.g), static_cast<float>(colour.b)};
+  const float target[3] = {static_cast<float>(colour.r), static_cast<float>(colour.g),
+                           static_cast<float>(colour.b)};
   if (shape_row_hi_ < 0) {
     composite_pending(image, channels, target);  // one primitive only: skip the max buffer
     return;
@@ -173,7 +176,8 @@ void CoverageRaster::composite(cv::Mat& image, Rgb colour) {
     float* shape = &shape_[r * static_cast<std::size_t>(stride_)];
     std::uint8_t* pixels = image.ptr<std::uint8_t>(row);
     for (int k = shape_lo_[r]; k <= shape_hi_[r]; ++k) {
-      blend(pixels + static_cast<std::size_t>(k) * static_cast<std::size_t>(channels), channels, target, shape[k]);
+      blend(pixels + static_cast<std::size_t>(k) * static_cast<std::size_t>(channels), channels, target,
+            shape[k]);
       shape[k] = 0.0f;
     }
     shape_lo_[r] = INT_MAX;

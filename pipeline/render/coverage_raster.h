@@ -56,9 +56,9 @@ class CoverageRaster {
 
   int width_;
   int height_;
-  int stride_;                     // width + 1: the last cell takes differences past the edge
-  std::vector<float> delta_;       // per-primitive coverage differences along each row
-  std::vector<float> shape_;       // the shape's coverage (max over its primitives)
+  int stride_;                            // width + 1: the last cell takes differences past the edge
+  std::vector<float> delta_;              // per-primitive coverage differences along each row
+  std::vector<float> shape_;              // the shape's coverage (max over its primitives)
   std::vector<int> delta_lo_, delta_hi_;  // touched cell span per row (primitive)
   std::vector<int> shape_lo_, shape_hi_;  // touched cell span per row (shape)
   int delta_row_lo_, delta_row_hi_;

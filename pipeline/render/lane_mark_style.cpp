@@ -41,7 +41,7 @@ Rgb bev_mark_colour(LaneMarkType type) {
       return bev_colour::kWhite;
     case MarkColor::Yellow:
       return bev_colour::kYellow;
-    case MarkColor::Blue:       // the reference BEV has no blue: it falls through to red
+    case MarkColor::Blue:  // the reference BEV has no blue: it falls through to red
     case MarkColor::Implicit:
       break;
   }

@@ -13,7 +13,9 @@
 namespace tbv {
 namespace {
 
-double width_px(double width_m, const BevCanvas& canvas) { return width_m / canvas.resolution(); }
+double width_px(double width_m, const BevCanvas& canvas) {
+  return width_m / canvas.resolution();
+}
 
 EdgeMode edge_mode(const MapRasterOptions& options) {
   return options.anti_alias ? EdgeMode::AntiAliased : EdgeMode::Hard;
@@ -100,12 +102,14 @@ int MapRasterizer::draw_boundary(BevPainter& painter, const Polyline3& boundary,
   const Polyline2 line = resample_by_arc_length(to_xy(boundary), options_.boundary_samples);
   const std::vector<MarkStroke> strokes = mark_strokes(type, side);
   const bool is_double_mark = strokes.size() > 1;
-  const double thickness = width_px(is_double_mark ? options_.double_line_width_m : options_.line_width_m, canvas);
+  const double thickness =
+      width_px(is_double_mark ? options_.double_line_width_m : options_.line_width_m, canvas);
   const Rgb colour = bev_mark_colour(type);
   int drawn = 0;
   for (const MarkStroke& stroke : strokes) {
-    const Polyline2 copy =
-        stroke.offset_side == 0 ? line : offset_polyline(line, stroke.offset_side * options_.double_line_offset_m);
+    const Polyline2 copy = stroke.offset_side == 0
+                               ? line
+                               : offset_polyline(line, stroke.offset_side * options_.double_line_offset_m);
     bool reached = false;
     if (stroke.pattern == StrokePattern::Solid) {
       reached = painter.stroke_polyline(copy, colour, thickness);
@@ -132,8 +136,9 @@ void MapRasterizer::draw_stop_lines(BevPainter& painter, const VectorMap& map, R
 
 void MapRasterizer::draw_crosswalks(BevPainter& painter, const VectorMap& map, RasterStats* stats) const {
   for (const PedestrianCrossing& crossing : map.pedestrian_crossings) {
-    const auto rectangle = fit_crosswalk_rectangle({crossing.edge1[0].head<2>(), crossing.edge1[1].head<2>()},
-                                                   {crossing.edge2[0].head<2>(), crossing.edge2[1].head<2>()});
+    const auto rectangle =
+        fit_crosswalk_rectangle({crossing.edge1[0].head<2>(), crossing.edge1[1].head<2>()},
+                                {crossing.edge2[0].head<2>(), crossing.edge2[1].head<2>()});
     if (!rectangle) {
       spdlog::warn("crosswalk {}: no rectangle fits its edges; not drawn", crossing.id);
       count(stats, &RasterStats::crosswalks_unfit);
@@ -146,10 +151,11 @@ void MapRasterizer::draw_crosswalks(BevPainter& painter, const VectorMap& map, R
     std::transform(outline.begin(), outline.end(), probe.begin(),
                    [&](const auto& p) { return canvas.city_to_pixel(p); });
     const double hi = canvas.size_px() + 1.0;
-    const bool misses = std::all_of(probe.begin(), probe.end(), [&](const auto& p) { return p.x() < -2.0; }) ||
-                        std::all_of(probe.begin(), probe.end(), [&](const auto& p) { return p.x() > hi; }) ||
-                        std::all_of(probe.begin(), probe.end(), [&](const auto& p) { return p.y() < -2.0; }) ||
-                        std::all_of(probe.begin(), probe.end(), [&](const auto& p) { return p.y() > hi; });
+    const bool misses =
+        std::all_of(probe.begin(), probe.end(), [&](const auto& p) { return p.x() < -2.0; }) ||
+        std::all_of(probe.begin(), probe.end(), [&](const auto& p) { return p.x() > hi; }) ||
+        std::all_of(probe.begin(), probe.end(), [&](const auto& p) { return p.y() < -2.0; }) ||
+        std::all_of(probe.begin(), probe.end(), [&](const auto& p) { return p.y() > hi; });
     if (misses) continue;
     // The striped area in gray, then the white stripes on top: adjacent stripes blend with each
     // other along their shared edge instead of with the layer underneath.

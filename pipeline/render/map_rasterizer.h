@@ -33,16 +33,16 @@ using RenderFlags = std::map<std::int64_t, LaneRenderFlags>;
 
 /// The `rasterize:` config section (lengths in metres, converted with the canvas resolution).
 struct MapRasterOptions {
-  double line_width_m = 0.12;          // single lines: 6 px at 2 cm
-  double double_line_width_m = 0.24;   // each line of a double mark: 12 px
-  double double_line_offset_m = 0.152; // +-7.6 px: centre spacing 15.2 px, gap ~3 px
+  double line_width_m = 0.12;           // single lines: 6 px at 2 cm
+  double double_line_width_m = 0.24;    // each line of a double mark: 12 px
+  double double_line_offset_m = 0.152;  // +-7.6 px: centre spacing 15.2 px, gap ~3 px
   double dash_length_m = 1.0;
   double dash_gap_m = 1.0;
   double crosswalk_stripe_m = 0.5;
-  double stop_line_width_m = 0.5;      // 25 px
+  double stop_line_width_m = 0.5;  // 25 px
   bool draw_stop_lines = true;
-  int boundary_samples = 100;          // boundaries resampled by arc length before styling
-  bool anti_alias = true;              // false: hard 8-connected edges (for comparisons)
+  int boundary_samples = 100;  // boundaries resampled by arc length before styling
+  bool anti_alias = true;      // false: hard 8-connected edges (for comparisons)
 
   /// Reads rasterize.* (every key optional, defaults above); tbv::Error for invalid values.
   static MapRasterOptions from_config(const Config& config);
@@ -79,7 +79,8 @@ class MapRasterizer {
 
   /// One boundary polyline (city, 3-D; z ignored) with the style of `type` on `side`.
   /// Returns the number of strokes that reached the canvas.
-  int draw_boundary(BevPainter& painter, const Polyline3& boundary, LaneMarkType type, BoundarySide side) const;
+  int draw_boundary(BevPainter& painter, const Polyline3& boundary, LaneMarkType type,
+                    BoundarySide side) const;
 
   const MapRasterOptions& options() const { return options_; }
 

@@ -11,8 +11,9 @@ BevCanvasSpec BevCanvasSpec::from_config(const Config& config) {
   BevCanvasSpec spec;
   spec.resolution_m_per_px = config.positive_or("bev.resolution_m_per_px", spec.resolution_m_per_px);
   spec.half_extent_m = config.positive_or("bev.half_extent_m", spec.half_extent_m);
-  spec.centre_rule = config.get_or<bool>("rasterize.reference_window_offset", false) ? CentreRule::ReferenceTruncated
-                                                                                      : CentreRule::Snapped;
+  spec.centre_rule = config.get_or<bool>("rasterize.reference_window_offset", false)
+                         ? CentreRule::ReferenceTruncated
+                         : CentreRule::Snapped;
   return spec;
 }
 

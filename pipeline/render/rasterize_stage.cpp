@@ -86,7 +86,8 @@ cv::Mat downscale(const cv::Mat& image, int size_px) {
 }
 
 std::string RasterizeStage::description() const {
-  return "Renders the unperturbed BEV map raster <ts>.map.png of every frame (and labels.json of real changes "
+  return "Renders the unperturbed BEV map raster <ts>.map.png of every frame (and labels.json of real "
+         "changes "
          "when labels.annotations is set).";
 }
 

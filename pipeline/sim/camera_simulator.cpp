@@ -18,7 +18,8 @@ std::vector<cv::Point> ego_body_polygon(const SimCamera& cam) {
   std::vector<cv::Point2d> pts;
   double ref_w = 2048, ref_h = 1550;
   if (cam.name == "ring_front_center") {
-    pts = {{0, 2048}, {0, 1887}, {303, 1804}, {602, 1765}, {951, 1780}, {1256, 1800}, {1544, 1880}, {1549, 2048}};
+    pts = {{0, 2048},   {0, 1887},    {303, 1804},  {602, 1765},
+           {951, 1780}, {1256, 1800}, {1544, 1880}, {1549, 2048}};
     ref_w = 1550;
     ref_h = 2048;
   } else if (cam.name == "ring_rear_right") {
@@ -36,7 +37,7 @@ std::vector<cv::Point> ego_body_polygon(const SimCamera& cam) {
 
 namespace {
 
-constexpr int kTile = 16;   // pixels per side of a TBB work item
+constexpr int kTile = 16;  // pixels per side of a TBB work item
 // One Embree packet is 16 consecutive pixels of one image row: lane i = pixel (px + i, py). On
 // the ground a row of pixels spreads much less than a column does (a row step moves the hit
 // along the line of sight, by d^2 / (h f) at distance d from a camera h above the ground), so a
@@ -60,7 +61,8 @@ void quantise16(const float* rgb, float gain, float sigma, const float* noise, s
   const __m128 g = _mm_set1_ps(gain), s = _mm_set1_ps(sigma), lo = _mm_setzero_ps(), hi = _mm_set1_ps(255.0f);
   const __m128 half = _mm_set1_ps(0.5f);
   for (int i = 0; i < kLanes; i += 4) {
-    const __m128 noisy = _mm_add_ps(_mm_mul_ps(_mm_load_ps(rgb + i), g), _mm_mul_ps(s, _mm_load_ps(noise + i)));
+    const __m128 noisy =
+        _mm_add_ps(_mm_mul_ps(_mm_load_ps(rgb + i), g), _mm_mul_ps(s, _mm_load_ps(noise + i)));
     const __m128 clamped = _mm_min_ps(_mm_max_ps(noisy, lo), hi);
     _mm_store_si128(reinterpret_cast<__m128i*>(out + i), _mm_cvttps_epi32(_mm_add_ps(clamped, half)));
   }
@@ -108,18 +110,18 @@ constexpr int kHazeSteps = 4096;
 /// What every packet of one image shares.
 struct Frame {
   int width = 0, height = 0;
-  Eigen::Vector3d origin;             // camera centre, city frame
-  float r0[3], r1[3], r2[3];          // camera x, y, z axes in the city frame
-  std::vector<float> a_col, b_row;    // camera-frame ray (a_u, b_v, 1) per column / row
-  cv::Mat body;                       // 255 on the ego body; empty when the camera sees none
+  Eigen::Vector3d origin;                 // camera centre, city frame
+  float r0[3], r1[3], r2[3];              // camera x, y, z axes in the city frame
+  std::vector<float> a_col, b_row;        // camera-frame ray (a_u, b_v, 1) per column / row
+  cv::Mat body;                           // 255 on the ego body; empty when the camera sees none
   const std::uint8_t* body_px = nullptr;  // body.data (nullptr: no body), read per ray
   float sun[3];
   float gain[3];
   float noise_sigma = 0, inv_fx = 0, max_range = 0;
-  std::vector<float> haze;            // kHazeSteps + 1 weights, entry k at t = k * max_range / kHazeSteps
-  float haze_index_scale = 0;         // t -> entry
+  std::vector<float> haze;     // kHazeSteps + 1 weights, entry k at t = k * max_range / kHazeSteps
+  float haze_index_scale = 0;  // t -> entry
   const NoiseTable* noise = nullptr;
-  std::size_t noise_offset = 0;       // seeded start of this image in the noise table
+  std::size_t noise_offset = 0;  // seeded start of this image in the noise table
 };
 
 /// One packet in structure-of-arrays form.
@@ -131,7 +133,8 @@ struct Packet {
   SimScene::Hits16 hits;
 };
 
-Frame make_frame(const SimCamera& cam, const SE3& city_SE3_ego, const CameraRenderOptions& o, std::uint64_t seed) {
+Frame make_frame(const SimCamera& cam, const SE3& city_SE3_ego, const CameraRenderOptions& o,
+                 std::uint64_t seed) {
   Frame f;
   f.width = cam.width;
   f.height = cam.height;
@@ -152,18 +155,22 @@ Frame make_frame(const SimCamera& cam, const SE3& city_SE3_ego, const CameraRend
     f.r1[k] = static_cast<float>(R(k, 1));
     f.r2[k] = static_cast<float>(R(k, 2));
     f.sun[k] = static_cast<float>(sun[k]);
-    f.gain[k] = static_cast<float>(1.0 + o.gain_jitter * (static_cast<double>(mix64(seed + 17 + k) % 20001) / 10000.0 - 1.0));
+    f.gain[k] = static_cast<float>(
+        1.0 + o.gain_jitter * (static_cast<double>(mix64(seed + 17 + k) % 20001) / 10000.0 - 1.0));
   }
   f.a_col.resize(static_cast<std::size_t>(cam.width));
   f.b_row.resize(static_cast<std::size_t>(cam.height));
-  for (int u = 0; u < cam.width; ++u) f.a_col[static_cast<std::size_t>(u)] = static_cast<float>((u - cam.cx) / cam.fx);
-  for (int v = 0; v < cam.height; ++v) f.b_row[static_cast<std::size_t>(v)] = static_cast<float>((v - cam.cy) / cam.fy);
+  for (int u = 0; u < cam.width; ++u)
+    f.a_col[static_cast<std::size_t>(u)] = static_cast<float>((u - cam.cx) / cam.fx);
+  for (int v = 0; v < cam.height; ++v)
+    f.b_row[static_cast<std::size_t>(v)] = static_cast<float>((v - cam.cy) / cam.fy);
   f.noise_sigma = static_cast<float>(o.noise_sigma);
   f.inv_fx = static_cast<float>(1.0 / cam.fx);
   f.max_range = static_cast<float>(o.max_range_m);
   f.haze.resize(kHazeSteps + 1);
   for (int k = 0; k <= kHazeSteps; ++k)
-    f.haze[static_cast<std::size_t>(k)] = static_cast<float>(-std::expm1(-o.max_range_m * k / kHazeSteps / o.haze_distance_m));
+    f.haze[static_cast<std::size_t>(k)] =
+        static_cast<float>(-std::expm1(-o.max_range_m * k / kHazeSteps / o.haze_distance_m));
   f.haze_index_scale = static_cast<float>(kHazeSteps / o.max_range_m);
   f.noise = &noise_table();
   f.noise_offset = static_cast<std::size_t>(mix64(seed));
@@ -175,7 +182,8 @@ Frame make_frame(const SimCamera& cam, const SE3& city_SE3_ego, const CameraRend
 void aim_rays(const Frame& f, int px, int py, Packet& p) {
   alignas(64) float a[kLanes], len[kLanes];
   const float b = f.b_row[static_cast<std::size_t>(py)];
-  const std::uint8_t* body = f.body_px ? f.body_px + static_cast<std::size_t>(py) * static_cast<std::size_t>(f.width) : nullptr;
+  const std::uint8_t* body =
+      f.body_px ? f.body_px + static_cast<std::size_t>(py) * static_cast<std::size_t>(f.width) : nullptr;
   for (int i = 0; i < kLanes; ++i) {
     const auto u = static_cast<std::size_t>(std::min(px + i, f.width - 1));
     a[i] = f.a_col[u];
@@ -222,7 +230,8 @@ void shade(const Frame& f, const SimScene& scene, const CameraRenderOptions& o, 
     } else if (h.box[i] >= 0) {
       c = scene.boxes()[static_cast<std::size_t>(h.box[i])].color * (0.55f + 0.45f * p.lit[i]);
     } else {
-      const float cos_inc = std::max(std::abs(h.nx[i] * p.dx[i] + h.ny[i] * p.dy[i] + h.nz[i] * p.dz[i]), 0.1f);
+      const float cos_inc =
+          std::max(std::abs(h.nx[i] * p.dx[i] + h.ny[i] * p.dy[i] + h.nz[i] * p.dz[i]), 0.1f);
       const double x = f.origin.x() + static_cast<double>(p.dx[i]) * h.t[i];
       const double y = f.origin.y() + static_cast<double>(p.dy[i]) * h.t[i];
       c = ground(x, y, h.t[i] * f.inv_fx / cos_inc) * (0.78f + 0.22f * p.lit[i]);
@@ -274,8 +283,8 @@ void write_pixels(const Frame& f, int px, int py, const Packet& p, cv::Mat& imag
 /// The renderer proper. `make_ground()` is called once per TBB task and returns a callable
 /// (x, y, footprint) -> ground colour, so a task can keep private lookup state (a cache cursor).
 template <class MakeGround>
-cv::Mat render_with(const SimScene& scene, const SimCamera& cam, const SE3& city_SE3_ego, const CameraRenderOptions& o,
-                    std::uint64_t noise_seed, const MakeGround& make_ground) {
+cv::Mat render_with(const SimScene& scene, const SimCamera& cam, const SE3& city_SE3_ego,
+                    const CameraRenderOptions& o, std::uint64_t noise_seed, const MakeGround& make_ground) {
   const Frame f = make_frame(cam, city_SE3_ego, o, noise_seed);
   cv::Mat image(f.height, f.width, CV_8UC3);
   const int tiles_x = (f.width + kTile - 1) / kTile, tiles_y = (f.height + kTile - 1) / kTile;
@@ -304,7 +313,9 @@ struct CachedGround {
   explicit CachedGround(const TextureCache& c) : cache(c) {}
   const TextureCache& cache;
   TextureCache::Cursor cursor;
-  Rgb operator()(double x, double y, double footprint) { return cache.sample_nearest_level(x, y, footprint, cursor); }
+  Rgb operator()(double x, double y, double footprint) {
+    return cache.sample_nearest_level(x, y, footprint, cursor);
+  }
 };
 
 }  // namespace

@@ -1,14 +1,14 @@
 #pragma once
 // Renders one camera image by ray casting the true world: a ray through every pixel centre,
 // K coordinates (u, v) with the calibrated principal point (the project's convention,
-// geometry/pinhole_camera.h: pixel (u, v) is centred at K coordinate (u, v)), nearest hit in the Embree scene,
-// colour from the world texture (ground) or the box colour, a sky gradient where nothing is hit,
-// then the ego-vehicle body polygon (TbV mask polygons) painted over, per-camera gain / white
-// balance and seeded sensor noise. The ground colour comes either from the analytic texture or
-// from a TextureCache (pre-filtered, mip-mapped; see texture_cache.h). Packets of 16 pixels of
-// one row (rtcIntersect16, coherent) in 16x16 tiles, TBB over tiles; each packet is aimed, lit, hazed,
-// noised and quantised in structure-of-arrays passes over its 16 lanes (SSE2 where libm would
-// block vectorisation). The result does not depend on the thread count.
+// geometry/pinhole_camera.h: pixel (u, v) is centred at K coordinate (u, v)), nearest hit in the Embree
+// scene, colour from the world texture (ground) or the box colour, a sky gradient where nothing is hit, then
+// the ego-vehicle body polygon (TbV mask polygons) painted over, per-camera gain / white balance and seeded
+// sensor noise. The ground colour comes either from the analytic texture or from a TextureCache
+// (pre-filtered, mip-mapped; see texture_cache.h). Packets of 16 pixels of one row (rtcIntersect16, coherent)
+// in 16x16 tiles, TBB over tiles; each packet is aimed, lit, hazed, noised and quantised in
+// structure-of-arrays passes over its 16 lanes (SSE2 where libm would block vectorisation). The result does
+// not depend on the thread count.
 #include <opencv2/core.hpp>
 
 #include <cstdint>
@@ -27,10 +27,10 @@ struct CameraRenderOptions {
   Rgb sky_zenith{104, 146, 206};
   Rgb body_color{36, 37, 40};
   Eigen::Vector3d sun_direction{0.35, 0.25, 0.90};  // city frame, towards the sun
-  double haze_distance_m = 900.0;  // exp(-d / this) blend towards the horizon colour
+  double haze_distance_m = 900.0;                   // exp(-d / this) blend towards the horizon colour
   double max_range_m = 1000.0;
-  double gain_jitter = 0.04;       // per-camera, per-channel gain in [1 - j, 1 + j] (seeded)
-  double noise_sigma = 1.5;        // grey levels, per pixel and channel (seeded)
+  double gain_jitter = 0.04;  // per-camera, per-channel gain in [1 - j, 1 + j] (seeded)
+  double noise_sigma = 1.5;   // grey levels, per pixel and channel (seeded)
   bool draw_body = true;
 };
 

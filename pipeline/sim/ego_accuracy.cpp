@@ -36,7 +36,9 @@ using sim::RayHit;
 using sim::SimScene;
 using sim::WorldTexture;
 
-bool same_colour(const cv::Vec3b& p, const Rgb& c) { return p[0] == c.r && p[1] == c.g && p[2] == c.b; }
+bool same_colour(const cv::Vec3b& p, const Rgb& c) {
+  return p[0] == c.r && p[1] == c.g && p[2] == c.b;
+}
 
 enum class MarkKind { None, Line, Crosswalk, Either };
 
@@ -50,7 +52,7 @@ MarkKind rendered_kind(const cv::Vec3b& p) {
 
 struct Quad {
   std::int64_t id = 0;
-  Polyline2 ring;                        // edge1[0], edge1[1], edge2[1], edge2[0]
+  Polyline2 ring;  // edge1[0], edge1[1], edge2[1], edge2[0]
   std::array<Eigen::Vector2d, 4> corners;
 };
 
@@ -69,7 +71,8 @@ class PaintKinds {
     const Eigen::Vector3f white = texture.params().white_paint;
     for (const sim::PaintStroke& s : texture.paint().strokes)
       for (std::size_t i = 0; i + 1 < s.line.size(); ++i)
-        segments_.push_back({s.line[i], s.line[i + 1], s.half_width_m, !s.dashed, (s.color - white).norm() < 1.0f});
+        segments_.push_back(
+            {s.line[i], s.line[i + 1], s.half_width_m, !s.dashed, (s.color - white).norm() < 1.0f});
     for (const sim::PaintPolygon& p : texture.paint().polygons)
       if (p.source.rfind("stop_line:", 0) == 0) stop_lines_.push_back(p.ring);
     for (std::uint32_t k = 0; k < segments_.size(); ++k) {
@@ -82,7 +85,8 @@ class PaintKinds {
   }
 
   /// Within the half width (+ margin) of a lane-line stroke; `solid_only` / `white_only` filter.
-  bool on_line(const Eigen::Vector2d& p, double margin = 0.0, bool solid_only = false, bool white_only = false) const {
+  bool on_line(const Eigen::Vector2d& p, double margin = 0.0, bool solid_only = false,
+               bool white_only = false) const {
     const auto it = grid_.find(key(cell(p.x()), cell(p.y())));
     if (it == grid_.end()) return false;
     for (std::uint32_t k : it->second) {
@@ -96,7 +100,8 @@ class PaintKinds {
     return false;
   }
   bool on_stop_line(const Eigen::Vector2d& p) const {
-    return std::any_of(stop_lines_.begin(), stop_lines_.end(), [&](const Polyline2& r) { return point_in_polygon(p, r); });
+    return std::any_of(stop_lines_.begin(), stop_lines_.end(),
+                       [&](const Polyline2& r) { return point_in_polygon(p, r); });
   }
   const Quad* crosswalk_at(const Eigen::Vector2d& p) const {
     for (const Quad& q : quads_)
@@ -113,7 +118,9 @@ class PaintKinds {
  private:
   static constexpr double kCell = 2.0;
   static long cell(double v) { return static_cast<long>(std::floor(v / kCell)); }
-  static std::int64_t key(long cx, long cy) { return (static_cast<std::int64_t>(cx) << 32) ^ (cy & 0xffffffffll); }
+  static std::int64_t key(long cx, long cy) {
+    return (static_cast<std::int64_t>(cx) << 32) ^ (cy & 0xffffffffll);
+  }
   std::vector<Segment> segments_;
   std::vector<Polyline2> stop_lines_;
   std::vector<Quad> quads_;
@@ -185,12 +192,14 @@ std::vector<Quad> true_crosswalks(const fs::path& log_dir, const WorldTexture& t
   std::vector<Quad> quads;
   for (const PedestrianCrossing& pc : map.pedestrian_crossings) {
     const std::string source = fmt::format("crosswalk:{}", pc.id);
-    const auto expected = sim::crosswalk_bars(pc.edge1[0].head<2>(), pc.edge1[1].head<2>(), pc.edge2[0].head<2>(),
-                                              pc.edge2[1].head<2>(), texture.params(), source);
+    const auto expected =
+        sim::crosswalk_bars(pc.edge1[0].head<2>(), pc.edge1[1].head<2>(), pc.edge2[0].head<2>(),
+                            pc.edge2[1].head<2>(), texture.params(), source);
     const auto it = bars_by_source.find(source);
     if (expected.empty() || it == bars_by_source.end() || it->second.size() != expected.size()) continue;
     bool same = true;
-    for (std::size_t k = 0; k < expected.size(); ++k) same = same && same_polygon(expected[k].ring, it->second[k]->ring);
+    for (std::size_t k = 0; k < expected.size(); ++k)
+      same = same && same_polygon(expected[k].ring, it->second[k]->ring);
     if (!same) continue;
     Quad q;
     q.id = pc.id;
@@ -207,7 +216,8 @@ std::map<std::int64_t, SE3> true_poses(const fs::path& log_dir) {
   const auto qw = t.doubles("qw"), qx = t.doubles("qx"), qy = t.doubles("qy"), qz = t.doubles("qz");
   const auto tx = t.doubles("tx_m"), ty = t.doubles("ty_m"), tz = t.doubles("tz_m");
   std::map<std::int64_t, SE3> poses;
-  for (std::size_t i = 0; i < ts.size(); ++i) poses[ts[i]] = SE3::from_quaternion(qw[i], qx[i], qy[i], qz[i], tx[i], ty[i], tz[i]);
+  for (std::size_t i = 0; i < ts.size(); ++i)
+    poses[ts[i]] = SE3::from_quaternion(qw[i], qx[i], qy[i], qz[i], tx[i], ty[i], tz[i]);
   return poses;
 }
 
@@ -238,10 +248,10 @@ TruthWorld load_truth_world(const fs::path& truth_dir, const fs::path& log_dir, 
 // ------------------------------------------------------------------------------ truth rays
 /// What the truth ray of one pixel meets: the first box (if any) and the ground behind it.
 struct TruthHit {
-  bool box = false;         // the first hit is a box
-  double box_t = 0;         // ... at this range
-  bool ground = false;      // the ray (continued through boxes) reaches the ground
-  double t = 0;             // range to the ground point
+  bool box = false;     // the first hit is a box
+  double box_t = 0;     // ... at this range
+  bool ground = false;  // the ray (continued through boxes) reaches the ground
+  double t = 0;         // range to the ground point
   Eigen::Vector3d point = Eigen::Vector3d::Zero(), normal = Eigen::Vector3d::UnitZ();
 };
 
@@ -320,7 +330,8 @@ struct MarkingCounts {
   }
 };
 
-MarkingCounts measure_markings(const cv::Mat& ego, const TruthCamera& cam, const TruthWorld& w, double range) {
+MarkingCounts measure_markings(const cv::Mat& ego, const TruthCamera& cam, const TruthWorld& w,
+                               double range) {
   std::vector<MarkingCounts> rows(static_cast<std::size_t>(ego.rows));
   oneapi::tbb::parallel_for(0, ego.rows, [&](int j) {
     MarkingCounts& c = rows[static_cast<std::size_t>(j)];
@@ -341,7 +352,8 @@ MarkingCounts measure_markings(const cv::Mat& ego, const TruthCamera& cam, const
       c.on_paint_centre += w.texture->paint_coverage(p.x(), p.y(), 0.0) > 0.0;
       bool footprint = centre;
       for (int k = 0; k < 9 && !footprint; ++k)
-        footprint = w.paint->matches(kind, on_tangent_plane(cam, hit, i + (k % 3 - 1) / 3.0, j + (k / 3 - 1) / 3.0));
+        footprint =
+            w.paint->matches(kind, on_tangent_plane(cam, hit, i + (k % 3 - 1) / 3.0, j + (k / 3 - 1) / 3.0));
       c.on_kind_footprint += footprint;
     }
   });
@@ -360,12 +372,14 @@ struct OcclusionCounts {
 cv::Rect box_rect(const sim::SimBox& b, const TruthCamera& cam) {
   double u0 = 1e9, v0 = 1e9, u1 = -1e9, v1 = -1e9;
   for (int k = 0; k < 8; ++k) {
-    const Eigen::Vector3d p(k & 1 ? b.max_corner.x() : b.min_corner.x(), k & 2 ? b.max_corner.y() : b.min_corner.y(),
+    const Eigen::Vector3d p(k & 1 ? b.max_corner.x() : b.min_corner.x(),
+                            k & 2 ? b.max_corner.y() : b.min_corner.y(),
                             k & 4 ? b.max_corner.z() : b.min_corner.z());
     Eigen::Vector2d ij;
     double r = 0;
     if (!cam.project(p, ij, r)) return {};  // a box straddling the camera plane: skipped (never near the ego)
-    u0 = std::min(u0, ij.x()), v0 = std::min(v0, ij.y()), u1 = std::max(u1, ij.x()), v1 = std::max(v1, ij.y());
+    u0 = std::min(u0, ij.x()), v0 = std::min(v0, ij.y()), u1 = std::max(u1, ij.x()),
+    v1 = std::max(v1, ij.y());
   }
   const cv::Rect image(0, 0, cam.width(), cam.height());
   const auto lo = [](double v) { return static_cast<int>(std::clamp(std::floor(v) - 1, -1e6, 1e6)); };
@@ -456,7 +470,8 @@ json measure_corner(const cv::Mat& ego, const TruthCamera& cam, const TruthWorld
   // Rendered white lines are crosswalk-coloured: their neighbourhood (any shift tried, plus the
   // blur) is left out of the alignment.
   const int grow = s + static_cast<int>(std::ceil(2 * o.corner_blur_px));
-  cv::dilate(near_line, near_line, cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * grow + 1, 2 * grow + 1)));
+  cv::dilate(near_line, near_line,
+             cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * grow + 1, 2 * grow + 1)));
   care.setTo(0, near_line);
   cv::Mat rendered(big.size(), CV_8U);
   for (int r = 0; r < big.height; ++r)
@@ -464,7 +479,8 @@ json measure_corner(const cv::Mat& ego, const TruthCamera& cam, const TruthWorld
       const MarkKind kind = rendered_kind(ego.at<cv::Vec3b>(big.y + r, big.x + c));
       rendered.at<std::uint8_t>(r, c) = kind == MarkKind::Crosswalk || kind == MarkKind::Either ? 255 : 0;
     }
-  const int truth_px = cv::countNonZero(truth & care), rendered_px = cv::countNonZero(rendered(cv::Rect(s, s, n, n)));
+  const int truth_px = cv::countNonZero(truth & care),
+            rendered_px = cv::countNonZero(rendered(cv::Rect(s, s, n, n)));
   const int care_px = cv::countNonZero(care);
   if (truth_px < care_px / 10 || truth_px > care_px * 9 / 10) {
     out["status"] = "window not informative";
@@ -486,7 +502,9 @@ json measure_corner(const cv::Mat& ego, const TruthCamera& cam, const TruthWorld
   return out;
 }
 
-double ratio(long a, long b) { return b == 0 ? 0.0 : static_cast<double>(a) / static_cast<double>(b); }
+double ratio(long a, long b) {
+  return b == 0 ? 0.0 : static_cast<double>(a) / static_cast<double>(b);
+}
 
 json marking_json(const MarkingCounts& m, const OcclusionCounts& occ) {
   return {{"marking_px", m.rendered},
@@ -524,9 +542,12 @@ json measure_ego_accuracy(const fs::path& out_root, const fs::path& truth_dir, c
   const fs::path ego_dir = out_root / log_id / "egoview";
   const json frames = json::parse(read_file(ego_dir / "frames.json"));
   const TruthWorld w = load_truth_world(truth_dir, log_dir, o.camera);
-  json out = {{"log_id", log_id}, {"camera", o.camera}, {"max_range_m", o.max_range_m},
+  json out = {{"log_id", log_id},
+              {"camera", o.camera},
+              {"max_range_m", o.max_range_m},
               {"occlusion_reference", o.unoccluded_out_root.empty() ? "truth" : "unoccluded rendering"},
-              {"crosswalks", w.paint->quads().size()}, {"frames", json::array()}};
+              {"crosswalks", w.paint->quads().size()},
+              {"frames", json::array()}};
   MarkingCounts all;
   OcclusionCounts all_occ;
   std::vector<double> offsets;
@@ -538,20 +559,22 @@ json measure_ego_accuracy(const fs::path& out_root, const fs::path& truth_dir, c
     TBV_CHECK(pose != w.poses.end(), log_dir.string(), "no true pose at the camera time {}", cam_ts);
     const cv::Mat ego = image::read_image(ego_dir / fmt::format("{}.ego_map.png", ts));
     TBV_CHECK(ego.cols == w.camera.width && ego.rows == w.camera.height && ego.type() == CV_8UC3,
-              (ego_dir / fmt::format("{}.ego_map.png", ts)).string(), "not a {} x {} RGB image", w.camera.width,
-              w.camera.height);
+              (ego_dir / fmt::format("{}.ego_map.png", ts)).string(), "not a {} x {} RGB image",
+              w.camera.width, w.camera.height);
     const TruthCamera cam(*w.scene, w.camera, pose->second);
     const MarkingCounts m = measure_markings(ego, cam, w, o.max_range_m);
     cv::Mat unoccluded;
     if (!o.unoccluded_out_root.empty())
-      unoccluded = image::read_image(o.unoccluded_out_root / log_id / "egoview" / fmt::format("{}.ego_map.png", ts));
+      unoccluded =
+          image::read_image(o.unoccluded_out_root / log_id / "egoview" / fmt::format("{}.ego_map.png", ts));
     const OcclusionCounts occ = measure_occlusion(ego, unoccluded, cam, w, o.max_range_m, o);
     json corners = json::array();
     for (const Quad& q : w.paint->quads())
       for (int k = 0; k < 4; ++k) {
         json c = measure_corner(ego, cam, w, q, k, o);
         if (c.is_null()) continue;
-        statuses[c.at("status").get<std::string>()] = statuses.value(c.at("status").get<std::string>(), 0) + 1;
+        statuses[c.at("status").get<std::string>()] =
+            statuses.value(c.at("status").get<std::string>(), 0) + 1;
         if (c.at("status") == "ok") offsets.push_back(c.at("offset_px"));
         corners.push_back(std::move(c));
       }

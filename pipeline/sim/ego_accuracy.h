@@ -51,7 +51,6 @@
 
 #include <cstdint>
 #include <cstdlib>
-
 #include <filesystem>
 #include <string>
 
@@ -94,10 +93,12 @@ struct MaskShift {
 namespace ego_accuracy_detail {
 
 /// Mean squared difference over `care` with `rendered` sampled at window pixel p + (ox, oy).
-inline double masked_cost(const cv::Mat& rendered, const cv::Mat& truth, const cv::Mat& care, double ox, double oy) {
+inline double masked_cost(const cv::Mat& rendered, const cv::Mat& truth, const cv::Mat& care, double ox,
+                          double oy) {
   const cv::Mat m = (cv::Mat_<double>(2, 3) << 1, 0, ox, 0, 1, oy);
   cv::Mat shifted;
-  cv::warpAffine(rendered, shifted, m, truth.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
+  cv::warpAffine(rendered, shifted, m, truth.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
+                 cv::BORDER_REPLICATE);
   double sum = 0;
   int n = 0;
   for (int row = 0; row < truth.rows; ++row) {
@@ -125,8 +126,8 @@ inline cv::Mat blurred_mask(const cv::Mat& mask, double sigma) {
 
 }  // namespace ego_accuracy_detail
 
-inline MaskShift align_masks(const cv::Mat& rendered, const cv::Mat& truth, const cv::Mat& care, int search_px,
-                             double blur_px) {
+inline MaskShift align_masks(const cv::Mat& rendered, const cv::Mat& truth, const cv::Mat& care,
+                             int search_px, double blur_px) {
   using ego_accuracy_detail::masked_cost;
   MaskShift out;
   if (truth.size() != care.size() || rendered.cols != truth.cols + 2 * search_px ||
@@ -161,10 +162,12 @@ inline MaskShift align_masks(const cv::Mat& rendered, const cv::Mat& truth, cons
 /// Returns {"log_id", "camera", "max_range_m", "frames": [...], "mean": {...}} where "mean"
 /// holds marking_on_paint (over all measured pixels of all frames), corner_offset_px (median
 /// over all measured corners), occluded_marking_drawn with occluded_hidden_px and the counts.
-nlohmann::json measure_ego_accuracy(const std::filesystem::path& out_root, const std::filesystem::path& truth_dir,
+nlohmann::json measure_ego_accuracy(const std::filesystem::path& out_root,
+                                    const std::filesystem::path& truth_dir,
                                     const std::filesystem::path& log_dir, const Config& config,
                                     const std::filesystem::path& unoccluded_out_root = {});
-nlohmann::json measure_ego_accuracy(const std::filesystem::path& out_root, const std::filesystem::path& truth_dir,
+nlohmann::json measure_ego_accuracy(const std::filesystem::path& out_root,
+                                    const std::filesystem::path& truth_dir,
                                     const std::filesystem::path& log_dir, const EgoAccuracyOptions& options);
 
 }  // namespace tbv

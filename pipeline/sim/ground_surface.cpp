@@ -20,9 +20,10 @@ nlohmann::json polyline_json(const Polyline2& line) {
 
 void to_json(nlohmann::json& j, const AnalyticGroundParams& p) {
   j = nlohmann::json{{"type", "analytic"},
-                     {"formula", "h = base + sx*(x-x_ref) + sy*(y-y_ref) + A*sin(2*pi*((x-x_ref)*cos(dir)+"
-                                 "(y-y_ref)*sin(dir))/L) + crown_height*exp(-(d/crown_width)^2), d = distance "
-                                 "to the nearest road axis"},
+                     {"formula",
+                      "h = base + sx*(x-x_ref) + sy*(y-y_ref) + A*sin(2*pi*((x-x_ref)*cos(dir)+"
+                      "(y-y_ref)*sin(dir))/L) + crown_height*exp(-(d/crown_width)^2), d = distance "
+                      "to the nearest road axis"},
                      {"base_height_m", p.base_height_m},
                      {"reference_xy", {p.reference_xy.x(), p.reference_xy.y()}},
                      {"slope_x", p.slope_x},
@@ -103,8 +104,8 @@ Eigen::Vector3d AnalyticGround::normal(double x, double y) const {
   return Eigen::Vector3d(-gx, -gy, 1.0).normalized();
 }
 
-HeightGrid sample_analytic(const AnalyticGround& ground, double raster_x0, double raster_y0,
-                           double x_min, double y_min, double x_max, double y_max, double res) {
+HeightGrid sample_analytic(const AnalyticGround& ground, double raster_x0, double raster_y0, double x_min,
+                           double y_min, double x_max, double y_max, double res) {
   TBV_CHECK(x_max > x_min && y_max > y_min && res > 0, "sim ground", "empty sampling domain");
   HeightGrid g;
   g.res = res;

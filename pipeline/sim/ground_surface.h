@@ -9,22 +9,22 @@
 #include <cstddef>
 #include <vector>
 
-#include "map/ground_raster.h"
 #include "geometry/polyline.h"
+#include "map/ground_raster.h"
 
 namespace tbv::sim {
 
 struct AnalyticGroundParams {
-  double base_height_m = 40.0;            // h at the reference point (float16 step 3 cm here)
+  double base_height_m = 40.0;  // h at the reference point (float16 step 3 cm here)
   Eigen::Vector2d reference_xy{1200.0, 2200.0};
-  double slope_x = 0.010;                 // dh/dx of the tilted plane
-  double slope_y = -0.006;                // dh/dy
-  double wave_amplitude_m = 0.8;          // long gentle undulation
+  double slope_x = 0.010;         // dh/dx of the tilted plane
+  double slope_y = -0.006;        // dh/dy
+  double wave_amplitude_m = 0.8;  // long gentle undulation
   double wave_length_m = 170.0;
   double wave_direction_rad = 0.6;
-  double crown_height_m = 0.12;           // road axes sit this much above the verges
-  double crown_width_m = 8.0;             // Gaussian width of the crown
-  std::vector<Polyline2> road_axes;       // the crown is relative to the nearest axis
+  double crown_height_m = 0.12;      // road axes sit this much above the verges
+  double crown_width_m = 8.0;        // Gaussian width of the crown
+  std::vector<Polyline2> road_axes;  // the crown is relative to the nearest axis
 };
 
 void to_json(nlohmann::json& j, const AnalyticGroundParams& p);
@@ -60,8 +60,8 @@ struct HeightGrid {
 
 /// Samples the analytic ground over [x_min, x_max] x [y_min, y_max] on the 0.3 m grid whose
 /// cells start at (x0, y0) (the grid is snapped so it shares its nodes with the written raster).
-HeightGrid sample_analytic(const AnalyticGround& ground, double raster_x0, double raster_y0,
-                           double x_min, double y_min, double x_max, double y_max, double res = 0.3);
+HeightGrid sample_analytic(const AnalyticGround& ground, double raster_x0, double raster_y0, double x_min,
+                           double y_min, double x_max, double y_max, double res = 0.3);
 /// The real raster as a height grid (NaN cells stay NaN and are dropped by the triangulation).
 HeightGrid grid_from_raster(const GroundRaster& raster);
 

@@ -13,8 +13,9 @@ std::vector<double> default_beam_elevations_deg() {
   return e;
 }
 
-std::vector<LidarPoint> simulate_sweep(const SimScene& scene, const WorldTexture& texture, const SensorRig& rig,
-                                       const SE3& city_SE3_ego, const LidarOptions& o, std::uint64_t noise_seed) {
+std::vector<LidarPoint> simulate_sweep(const SimScene& scene, const WorldTexture& texture,
+                                       const SensorRig& rig, const SE3& city_SE3_ego, const LidarOptions& o,
+                                       std::uint64_t noise_seed) {
   const int steps = std::max(1, static_cast<int>(std::lround(360.0 / o.azimuth_step_deg)));
   const SE3 ego_SE3_city = city_SE3_ego.inverse();
   std::vector<LidarPoint> points;
@@ -32,11 +33,15 @@ std::vector<LidarPoint> simulate_sweep(const SimScene& scene, const WorldTexture
         const RayHit h = scene.cast(city_SE3_lidar.translation(), dir, o.max_range_m, o.min_range_m);
         if (!h.hit) continue;
         double brightness;
-        if (h.box >= 0) brightness = 50.0;
-        else brightness = texture.color_at(h.point.x(), h.point.y(), 0.05).mean();
-        const std::uint64_t hh = mix64(noise_seed ^ (static_cast<std::uint64_t>(a) << 8 | static_cast<std::uint64_t>(b)));
+        if (h.box >= 0)
+          brightness = 50.0;
+        else
+          brightness = texture.color_at(h.point.x(), h.point.y(), 0.05).mean();
+        const std::uint64_t hh =
+            mix64(noise_seed ^ (static_cast<std::uint64_t>(a) << 8 | static_cast<std::uint64_t>(b)));
         const double jitter = static_cast<double>(hh % 7) - 3.0;
-        const double intensity = std::clamp(3.0 + 0.55 * std::max(0.0, brightness - 60.0) + jitter, 0.0, 255.0);
+        const double intensity =
+            std::clamp(3.0 + 0.55 * std::max(0.0, brightness - 60.0) + jitter, 0.0, 255.0);
         const Eigen::Vector3d p = ego_SE3_city * h.point;
         const std::size_t slot = static_cast<std::size_t>(a) * beams + b;
         slots[slot] = {static_cast<float>(p.x()), static_cast<float>(p.y()), static_cast<float>(p.z()),

@@ -28,8 +28,8 @@ struct LidarPoint {
 /// Evenly spaced elevations of a 32-beam unit, -25 .. +15 degrees.
 std::vector<double> default_beam_elevations_deg();
 
-std::vector<LidarPoint> simulate_sweep(const SimScene& scene, const WorldTexture& texture, const SensorRig& rig,
-                                       const SE3& city_SE3_ego, const LidarOptions& options,
-                                       std::uint64_t noise_seed);
+std::vector<LidarPoint> simulate_sweep(const SimScene& scene, const WorldTexture& texture,
+                                       const SensorRig& rig, const SE3& city_SE3_ego,
+                                       const LidarOptions& options, std::uint64_t noise_seed);
 
 }  // namespace tbv::sim

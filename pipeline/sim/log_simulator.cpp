@@ -34,9 +34,13 @@ std::uint64_t seed_for(std::uint64_t seed, const std::string& purpose) {
   return hash_combine(seed, stable_hash64(purpose));
 }
 
-double unit_from(std::uint64_t h) { return static_cast<double>(h % 1000003) / 1000003.0; }
+double unit_from(std::uint64_t h) {
+  return static_cast<double>(h % 1000003) / 1000003.0;
+}
 
-json xy_json(const Eigen::Vector2d& p) { return {std::round(p.x() * 100) / 100, std::round(p.y() * 100) / 100}; }
+json xy_json(const Eigen::Vector2d& p) {
+  return {std::round(p.x() * 100) / 100, std::round(p.y() * 100) / 100};
+}
 json tile_json(const Eigen::Vector2d& p) {
   return {static_cast<long long>(std::floor(p.x() / 30.0)), static_cast<long long>(std::floor(p.y() / 30.0))};
 }
@@ -46,17 +50,19 @@ fs::path find_one(const fs::path& dir, const std::string& prefix, const std::str
   if (fs::is_directory(dir))
     for (const auto& e : fs::directory_iterator(dir)) {
       const std::string n = e.path().filename().string();
-      if (n.size() >= prefix.size() + suffix.size() && n.starts_with(prefix) && n.ends_with(suffix)) hits.push_back(e.path());
+      if (n.size() >= prefix.size() + suffix.size() && n.starts_with(prefix) && n.ends_with(suffix))
+        hits.push_back(e.path());
     }
-  TBV_CHECK(hits.size() == 1, dir.string(), "expected exactly one {}*{} file, found {}", prefix, suffix, hits.size());
+  TBV_CHECK(hits.size() == 1, dir.string(), "expected exactly one {}*{} file, found {}", prefix, suffix,
+            hits.size());
   return hits.front();
 }
 
 /// Everything the sensors need to see: surface, obstacles, appearance, poses.
 struct World {
   VectorMap map;
-  std::optional<AnalyticGround> analytic;  // procedural mode
-  std::optional<GroundRaster> real_raster; // real-log mode
+  std::optional<AnalyticGround> analytic;   // procedural mode
+  std::optional<GroundRaster> real_raster;  // real-log mode
   std::vector<SimBox> boxes;
   std::unique_ptr<Trajectory> trajectory;
   const TownRoute* route = nullptr;
@@ -104,7 +110,9 @@ AppliedChanges apply_changes(const ChangeRequest& req, const World& w, const Sen
     const Eigen::Vector2d c = (pc.edge1[0] + pc.edge1[1] + pc.edge2[0] + pc.edge2[1]).head<2>() / 4;
     crossings.emplace_back(distance_to_positions(c, pos), &pc);
   }
-  std::sort(crossings.begin(), crossings.end(), [](auto& a, auto& b) { return a.first < b.first || (a.first == b.first && a.second->id < b.second->id); });
+  std::sort(crossings.begin(), crossings.end(), [](auto& a, auto& b) {
+    return a.first < b.first || (a.first == b.first && a.second->id < b.second->id);
+  });
   for (int k = 0; k < req.delete_crosswalk && k < static_cast<int>(crossings.size()); ++k) {
     const PedestrianCrossing& pc = *crossings[static_cast<std::size_t>(k)].second;
     const std::string src = fmt::format("crosswalk:{}", pc.id);
@@ -112,17 +120,22 @@ AppliedChanges apply_changes(const ChangeRequest& req, const World& w, const Sen
     json poly = json::array();
     for (const auto& v : pc.polygon()) poly.push_back(xy_json(v));
     const Eigen::Vector2d c = (pc.edge1[0] + pc.edge1[1] + pc.edge2[0] + pc.edge2[1]).head<2>() / 4;
-    out.events.push_back({{"change_type", "delete_crosswalk"}, {"supercategory", "crosswalk_change"},
-                          {"City Coords", xy_json(c)}, {"Tile Coords", tile_json(c)}, {"polygon", poly},
+    out.events.push_back({{"change_type", "delete_crosswalk"},
+                          {"supercategory", "crosswalk_change"},
+                          {"City Coords", xy_json(c)},
+                          {"Tile Coords", tile_json(c)},
+                          {"polygon", poly},
                           {"map_crosswalk_id", pc.id}});
   }
   // Inserted crosswalks: across the road ahead of the ego at a few points of the drive.
   if (req.insert_crosswalk > 0) {
-    const WorldTexture da(tp, [&] {
-      std::vector<Polyline2> rings;
-      for (const auto& d : w.map.drivable_areas) rings.push_back(to_xy(d.boundary));
-      return rings;
-    }(), {});
+    const WorldTexture da(tp,
+                          [&] {
+                            std::vector<Polyline2> rings;
+                            for (const auto& d : w.map.drivable_areas) rings.push_back(to_xy(d.boundary));
+                            return rings;
+                          }(),
+                          {});
     int made = 0;
     std::vector<Eigen::Vector2d> used;
     // Candidates 8 m ahead of the ego along the drive, latest sweeps first (so the new crossing
@@ -145,7 +158,8 @@ AppliedChanges apply_changes(const ChangeRequest& req, const World& w, const Sen
         clear = clear && ((pc.edge1[0] + pc.edge2[1]).head<2>() / 2 - q).norm() > 15.0;
       for (const auto& lane : w.map.lane_segments)
         if (lane.is_intersection && lane.left_boundary.size() > 1)
-          clear = clear && distance_to_positions(q, {lane.left_boundary.front().head<2>(), lane.left_boundary.back().head<2>()}) > 10.0;
+          clear = clear && distance_to_positions(q, {lane.left_boundary.front().head<2>(),
+                                                     lane.left_boundary.back().head<2>()}) > 10.0;
       if (!clear) continue;
       const Eigen::Vector2d n(-t.y(), t.x());
       auto extent = [&](double sign) {
@@ -159,8 +173,10 @@ AppliedChanges apply_changes(const ChangeRequest& req, const World& w, const Sen
       const std::string src = fmt::format("inserted_crosswalk:{}", made);
       auto bars = crosswalk_bars(e1a, e1b, e2a, e2b, tp, src);
       paint.polygons.insert(paint.polygons.end(), bars.begin(), bars.end());
-      out.events.push_back({{"change_type", "insert_crosswalk"}, {"supercategory", "crosswalk_change"},
-                            {"City Coords", xy_json(q)}, {"Tile Coords", tile_json(q)},
+      out.events.push_back({{"change_type", "insert_crosswalk"},
+                            {"supercategory", "crosswalk_change"},
+                            {"City Coords", xy_json(q)},
+                            {"Tile Coords", tile_json(q)},
                             {"polygon", {xy_json(e1a), xy_json(e1b), xy_json(e2b), xy_json(e2a)}}});
       used.push_back(q);
       ++made;
@@ -176,21 +192,29 @@ AppliedChanges apply_changes(const ChangeRequest& req, const World& w, const Sen
       if (!removing && m != LaneMarkType::DashedWhite && m != LaneMarkType::SolidWhite) continue;
       const Eigen::Vector2d mid = point_at_arc_length(s.line, polyline_length(s.line) / 2);
       // Dashed lines first for repainting (the classic dashed -> solid change).
-      const double rank = distance_to_positions(mid, pos) + (!removing && m != LaneMarkType::DashedWhite ? 1000.0 : 0.0);
+      const double rank =
+          distance_to_positions(mid, pos) + (!removing && m != LaneMarkType::DashedWhite ? 1000.0 : 0.0);
       cands.emplace_back(rank, i);
     }
     std::sort(cands.begin(), cands.end());
     std::vector<std::size_t> picked;
-    for (int k = 0; k < count && k < static_cast<int>(cands.size()); ++k) picked.push_back(cands[static_cast<std::size_t>(k)].second);
+    for (int k = 0; k < count && k < static_cast<int>(cands.size()); ++k)
+      picked.push_back(cands[static_cast<std::size_t>(k)].second);
     return picked;
   };
   auto line_event = [&](const PaintStroke& s, LaneMarkType before, std::string_view after) {
-    out.events.push_back({{"change_type", "lane_geometry_change"}, {"supercategory", "lane_geometry_change"},
-                          {"previous_type", std::string(to_string(before))}, {"new_type", std::string(after)},
+    out.events.push_back({{"change_type", "lane_geometry_change"},
+                          {"supercategory", "lane_geometry_change"},
+                          {"previous_type", std::string(to_string(before))},
+                          {"new_type", std::string(after)},
                           {"source", s.source},
                           {"change_endpoints",
-                           {{{"type", "start"}, {"City Coords", xy_json(s.line.front())}, {"Tile Coords", tile_json(s.line.front())}},
-                            {{"type", "end"}, {"City Coords", xy_json(s.line.back())}, {"Tile Coords", tile_json(s.line.back())}}}}});
+                           {{{"type", "start"},
+                             {"City Coords", xy_json(s.line.front())},
+                             {"Tile Coords", tile_json(s.line.front())}},
+                            {{"type", "end"},
+                             {"City Coords", xy_json(s.line.back())},
+                             {"Tile Coords", tile_json(s.line.back())}}}}});
   };
   for (std::size_t i : pick_lines(req.repaint, false)) {
     PaintStroke& s = paint.strokes[i];
@@ -223,11 +247,12 @@ void build_procedural(const SimOptions& o, World& w) {
   for (const auto& r : w.town.routes)
     if (r.movement != "straight") turns.push_back(&r);
   w.route = turns[mix64(seed_for(o.seed, "route")) % turns.size()];
-  w.start_ns = kClockBase + 1000 * static_cast<std::int64_t>(mix64(seed_for(o.seed, "clock")) % 2'000'000'000ull);
+  w.start_ns =
+      kClockBase + 1000 * static_cast<std::int64_t>(mix64(seed_for(o.seed, "clock")) % 2'000'000'000ull);
   w.duration_s = o.duration_s.value_or(o.default_duration_s);
   DriveOptions d = o.drive;
-  d.cruise_speed_mps = o.cruise_speed_min_mps +
-                       (o.cruise_speed_max_mps - o.cruise_speed_min_mps) * unit_from(mix64(seed_for(o.seed, "speed")));
+  d.cruise_speed_mps = o.cruise_speed_min_mps + (o.cruise_speed_max_mps - o.cruise_speed_min_mps) *
+                                                    unit_from(mix64(seed_for(o.seed, "speed")));
   d.turn_speed_mps = std::min(d.turn_speed_mps, d.cruise_speed_mps);
   w.trajectory = std::make_unique<RouteDrive>(w.map, *w.route, *w.analytic, d, w.start_ns, w.duration_s);
   w.city = o.city;
@@ -239,7 +264,8 @@ void build_from_log(const SimOptions& o, World& w) {
   const fs::path map_dir = dir / "map";
   const fs::path map_file = find_one(map_dir, "log_map_archive_", ".json");
   w.map = VectorMap::load_file(map_file);
-  w.real_raster = GroundRaster::load(find_one(map_dir, "", ".npy"), find_one(map_dir, "", "___img_Sim2_city.json"));
+  w.real_raster =
+      GroundRaster::load(find_one(map_dir, "", ".npy"), find_one(map_dir, "", "___img_Sim2_city.json"));
   auto poses = std::make_unique<LoggedPoses>(dir / "city_SE3_egovehicle.feather");
   w.start_ns = (poses->first() / 1000 + 1) * 1000;
   const double span = static_cast<double>(poses->last() - w.start_ns) * 1e-9 - 0.01;
@@ -261,8 +287,10 @@ RasterOut procedural_raster(const World& w, const WorldTexture& tex, double marg
   double xmin = 1e300, ymin = 1e300, xmax = -1e300, ymax = -1e300;
   for (const auto& d : w.map.drivable_areas)
     for (const auto& q : d.boundary) {
-      xmin = std::min(xmin, q.x()); ymin = std::min(ymin, q.y());
-      xmax = std::max(xmax, q.x()); ymax = std::max(ymax, q.y());
+      xmin = std::min(xmin, q.x());
+      ymin = std::min(ymin, q.y());
+      xmax = std::max(xmax, q.x());
+      ymax = std::max(ymax, q.y());
     }
   RasterOut r;
   r.x0 = std::floor(xmin - margin - 1.0);
@@ -274,7 +302,8 @@ RasterOut procedural_raster(const World& w, const WorldTexture& tex, double marg
   r.array.values.assign(rows * cols, std::numeric_limits<float>::quiet_NaN());
   tbb::parallel_for(std::size_t{0}, rows, [&](std::size_t row) {
     for (std::size_t c = 0; c < cols; ++c) {
-      const double x = r.x0 + (static_cast<double>(c) + 0.5) * 0.3, y = r.y0 + (static_cast<double>(row) + 0.5) * 0.3;
+      const double x = r.x0 + (static_cast<double>(c) + 0.5) * 0.3,
+                   y = r.y0 + (static_cast<double>(row) + 0.5) * 0.3;
       if (tex.drivable_signed_distance(x, y) <= margin)
         r.array.values[row * cols + c] = static_cast<float>(w.analytic->height(x, y));
     }
@@ -286,7 +315,9 @@ std::string sim2_json(double x0, double y0) {
   return json{{"R", {1.0, 0.0, 0.0, 1.0}}, {"t", {-x0, -y0}}, {"s", 10.0 / 3.0}}.dump();
 }
 
-void write_table(const feather::Table& t, const fs::path& path) { feather::write_file(t, path); }
+void write_table(const feather::Table& t, const fs::path& path) {
+  feather::write_file(t, path);
+}
 
 feather::Table pose_table(const World& w, const SensorSchedule& s) {
   std::vector<double> c[7];
@@ -294,7 +325,8 @@ feather::Table pose_table(const World& w, const SensorSchedule& s) {
     const SE3 pose = w.trajectory->pose_at(ts);
     Eigen::Quaterniond q = pose.quaternion().normalized();
     if (q.w() < 0) q.coeffs() *= -1.0;
-    const double v[7] = {q.w(), q.x(), q.y(), q.z(), pose.translation().x(), pose.translation().y(), pose.translation().z()};
+    const double v[7] = {
+        q.w(), q.x(), q.y(), q.z(), pose.translation().x(), pose.translation().y(), pose.translation().z()};
     for (int i = 0; i < 7; ++i) c[i].push_back(v[i]);
   }
   feather::Table t;
@@ -309,8 +341,11 @@ feather::Table sweep_table(const std::vector<LidarPoint>& pts) {
   std::vector<float> x, y, z;
   std::vector<std::uint8_t> in, ln;
   for (const auto& p : pts) {
-    x.push_back(p.x); y.push_back(p.y); z.push_back(p.z);
-    in.push_back(p.intensity); ln.push_back(p.laser_number);
+    x.push_back(p.x);
+    y.push_back(p.y);
+    z.push_back(p.z);
+    in.push_back(p.intensity);
+    ln.push_back(p.laser_number);
   }
   feather::Table t;
   t.add_column(feather::Column::float16s("x", x));
@@ -328,25 +363,35 @@ void write_orthophoto(const SimOptions& o, const World& w, const SensorSchedule&
   double xmin = 1e300, ymin = 1e300, xmax = -1e300, ymax = -1e300;
   for (auto ts : s.all) {
     const Eigen::Vector3d p = w.trajectory->pose_at(ts).translation();
-    xmin = std::min(xmin, p.x()); ymin = std::min(ymin, p.y());
-    xmax = std::max(xmax, p.x()); ymax = std::max(ymax, p.y());
+    xmin = std::min(xmin, p.x());
+    ymin = std::min(ymin, p.y());
+    xmax = std::max(xmax, p.x());
+    ymax = std::max(ymax, p.y());
   }
   const double res = o.orthophoto_m_per_px, m = o.orthophoto_margin_m;
   const double x0 = std::floor(xmin - m), y1 = std::ceil(ymax + m);
-  const int W = static_cast<int>(std::ceil((xmax + m - x0) / res)), H = static_cast<int>(std::ceil((y1 - (ymin - m)) / res));
+  const int W = static_cast<int>(std::ceil((xmax + m - x0) / res)),
+            H = static_cast<int>(std::ceil((y1 - (ymin - m)) / res));
   cv::Mat img(H, W, CV_8UC3);
   tbb::parallel_for(0, H, [&](int v) {
     for (int u = 0; u < W; ++u) {
       const Rgb c = tex.color_at(x0 + (u + 0.5) * res, y1 - (v + 0.5) * res, res);
       for (int ch = 0; ch < 3; ++ch)
-        img.ptr<std::uint8_t>(v)[3 * u + ch] = static_cast<std::uint8_t>(std::clamp(std::lround(c[ch]), 0L, 255L));
+        img.ptr<std::uint8_t>(v)[3 * u + ch] =
+            static_cast<std::uint8_t>(std::clamp(std::lround(c[ch]), 0L, 255L));
     }
   });
   image::write_png(truth_dir / "orthophoto.png", img, 6);
-  truth["orthophoto"] = {{"file", "orthophoto.png"}, {"m_per_px", res}, {"width_px", W}, {"height_px", H},
-                         {"x0_m", x0}, {"y1_m", y1},
-                         {"pixel_centre", "pixel (u, v) centre = city (x0 + (u + 0.5) m_per_px, y1 - (v + 0.5) m_per_px), north up"},
-                         {"footprint_m", res}};
+  truth["orthophoto"] = {
+      {"file", "orthophoto.png"},
+      {"m_per_px", res},
+      {"width_px", W},
+      {"height_px", H},
+      {"x0_m", x0},
+      {"y1_m", y1},
+      {"pixel_centre",
+       "pixel (u, v) centre = city (x0 + (u + 0.5) m_per_px, y1 - (v + 0.5) m_per_px), north up"},
+      {"footprint_m", res}};
 }
 
 /// Renders and writes every camera image. Jobs run in time order, in windows of
@@ -357,13 +402,15 @@ void render_cameras(const SimOptions& o, const World& w, const SensorSchedule& s
   std::vector<std::pair<const SimCamera*, std::int64_t>> jobs;
   for (const auto& name : tbv_camera_order())
     for (auto ts : sched.cameras.at(name)) jobs.emplace_back(w.rig.find_camera(name), ts);
-  std::stable_sort(jobs.begin(), jobs.end(), [](const auto& a, const auto& b) { return a.second < b.second; });
+  std::stable_sort(jobs.begin(), jobs.end(),
+                   [](const auto& a, const auto& b) { return a.second < b.second; });
   std::optional<TextureCache> cache;
   if (o.camera_texture_cache) cache.emplace(texture, o.texture_cache);
   const std::string& id = result.log_id;
   auto render_job = [&](std::size_t j) {
     const auto& [cam, ts] = jobs[j];
-    const std::uint64_t noise = hash_combine(stable_hash64(id + "/" + cam->name), static_cast<std::uint64_t>(ts));
+    const std::uint64_t noise =
+        hash_combine(stable_hash64(id + "/" + cam->name), static_cast<std::uint64_t>(ts));
     const SE3 pose = w.trajectory->pose_at(ts);
     const cv::Mat img = cache ? render_camera(scene, *cache, *cam, pose, o.camera, noise)
                               : render_camera(scene, texture, *cam, pose, o.camera, noise);
@@ -389,9 +436,9 @@ void render_cameras(const SimOptions& o, const World& w, const SensorSchedule& s
   result.camera_ms_per_image = jobs.empty() ? 0 : ms / static_cast<double>(jobs.size());
   if (cache) {
     result.texture_cache_tiles_filled = cache->tiles_filled();
-    spdlog::info("camera texture cache: {} tiles filled, peak {:.0f} MB ({} B per {}x{} tile)", cache->tiles_filled(),
-                 static_cast<double>(result.texture_cache_peak_bytes) / (1 << 20), cache->tile_bytes(),
-                 o.texture_cache.tile_texels, o.texture_cache.tile_texels);
+    spdlog::info("camera texture cache: {} tiles filled, peak {:.0f} MB ({} B per {}x{} tile)",
+                 cache->tiles_filled(), static_cast<double>(result.texture_cache_peak_bytes) / (1 << 20),
+                 cache->tile_bytes(), o.texture_cache.tile_texels, o.texture_cache.tile_texels);
   }
 }
 
@@ -415,11 +462,17 @@ ChangeRequest parse_changes(const std::string& spec) {
       }
     }
     TBV_CHECK(count >= 0 && count <= 20, "--changes", "'{}': count must be 0..20", item);
-    if (name == "delete_crosswalk") r.delete_crosswalk = count;
-    else if (name == "insert_crosswalk") r.insert_crosswalk = count;
-    else if (name == "repaint") r.repaint = count;
-    else if (name == "remove_line") r.remove_line = count;
-    else fail("--changes", "unknown change '{}' (delete_crosswalk, insert_crosswalk, repaint, remove_line)", name);
+    if (name == "delete_crosswalk")
+      r.delete_crosswalk = count;
+    else if (name == "insert_crosswalk")
+      r.insert_crosswalk = count;
+    else if (name == "repaint")
+      r.repaint = count;
+    else if (name == "remove_line")
+      r.remove_line = count;
+    else
+      fail("--changes", "unknown change '{}' (delete_crosswalk, insert_crosswalk, repaint, remove_line)",
+           name);
   }
   return r;
 }
@@ -484,10 +537,12 @@ void apply_config(const Config& c, SimOptions& o) {
 }
 
 SimResult simulate_log(const SimOptions& o) {
-  TBV_CHECK(o.jpeg_quality >= 1 && o.jpeg_quality <= 100, "--jpeg-quality", "must be 1..100, got {}", o.jpeg_quality);
+  TBV_CHECK(o.jpeg_quality >= 1 && o.jpeg_quality <= 100, "--jpeg-quality", "must be 1..100, got {}",
+            o.jpeg_quality);
   TBV_CHECK(o.lidar.azimuth_step_deg >= 0.05 && o.lidar.azimuth_step_deg <= 30, "--lidar-azimuth-step-deg",
             "must be 0.05..30, got {}", o.lidar.azimuth_step_deg);
-  TBV_CHECK(!o.duration_s || (*o.duration_s > 0 && *o.duration_s <= 600), "--duration", "must be in (0, 600] s");
+  TBV_CHECK(!o.duration_s || (*o.duration_s > 0 && *o.duration_s <= 600), "--duration",
+            "must be in (0, 600] s");
   const ChangeRequest changes = parse_changes(o.changes);
   World w;
   std::string mode = "procedural";
@@ -505,13 +560,14 @@ SimResult simulate_log(const SimOptions& o) {
   const std::string& id = result.log_id;
   result.log_dir = o.out_root / id;
   result.truth_dir = o.out_root / (id + ".truth");
-  TBV_CHECK(!fs::exists(result.log_dir), result.log_dir.string(), "already exists (remove it or use another seed)");
+  TBV_CHECK(!fs::exists(result.log_dir), result.log_dir.string(),
+            "already exists (remove it or use another seed)");
   spdlog::info("simulating {} ({}), {:.2f} s", id, mode, w.duration_s);
 
   TextureParams tp = o.texture;
   tp.seed = seed_for(o.seed, "texture");
-  const SensorSchedule sched = make_schedule(w.start_ns, w.duration_s, w.rig, o.camera_rate_hz, o.lidar_rate_hz,
-                                             seed_for(o.seed, "schedule"));
+  const SensorSchedule sched = make_schedule(w.start_ns, w.duration_s, w.rig, o.camera_rate_hz,
+                                             o.lidar_rate_hz, seed_for(o.seed, "schedule"));
   TBV_CHECK(!sched.lidar.empty(), "--duration", "too short for a single LiDAR sweep");
   PaintSet paint = paint_from_map(w.map, tp);
   const AppliedChanges applied = apply_changes(changes, w, sched, tp, paint);
@@ -521,7 +577,8 @@ SimResult simulate_log(const SimOptions& o) {
 
   // Map folder.
   const fs::path map_dir = result.log_dir / "map";
-  write_file_atomic(map_dir / fmt::format("log_map_archive_{}____{}_city_00000.json", id, w.city), w.map.to_json_text());
+  write_file_atomic(map_dir / fmt::format("log_map_archive_{}____{}_city_00000.json", id, w.city),
+                    w.map.to_json_text());
   const fs::path npy_path = map_dir / fmt::format("{}_ground_height_surface____{}.npy", id, w.city);
   const fs::path sim2_path = map_dir / fmt::format("{}___img_Sim2_city.json", id);
   HeightGrid grid;
@@ -532,8 +589,10 @@ SimResult simulate_log(const SimOptions& o) {
     double xmin = 1e300, ymin = 1e300, xmax = -1e300, ymax = -1e300;
     for (auto ts : sched.all) {
       const Eigen::Vector3d p = w.trajectory->pose_at(ts).translation();
-      xmin = std::min(xmin, p.x()); ymin = std::min(ymin, p.y());
-      xmax = std::max(xmax, p.x()); ymax = std::max(ymax, p.y());
+      xmin = std::min(xmin, p.x());
+      ymin = std::min(ymin, p.y());
+      xmax = std::max(xmax, p.x());
+      ymax = std::max(ymax, p.y());
     }
     const double r = o.scene_radius_m;
     grid = sample_analytic(*w.analytic, raster.x0, raster.y0, xmin - r, ymin - r, xmax + r, ymax + r);
@@ -544,8 +603,8 @@ SimResult simulate_log(const SimOptions& o) {
     grid = grid_from_raster(*w.real_raster);
   }
   const SimScene scene(grid, w.boxes);
-  spdlog::info("true ground: {} x {} vertices at {} m, {} triangles, {} boxes", grid.cols, grid.rows, grid.res,
-               scene.ground_triangles(), w.boxes.size());
+  spdlog::info("true ground: {} x {} vertices at {} m, {} triangles, {} boxes", grid.cols, grid.rows,
+               grid.res, scene.ground_triangles(), w.boxes.size());
 
   // Poses and calibration.
   write_table(pose_table(w, sched), result.log_dir / "city_SE3_egovehicle.feather");
@@ -557,8 +616,9 @@ SimResult simulate_log(const SimOptions& o) {
   if (o.write_lidar) {
     tbb::parallel_for(std::size_t{0}, sched.lidar.size(), [&](std::size_t k) {
       const auto ts = sched.lidar[k];
-      const auto pts = simulate_sweep(scene, texture, w.rig, w.trajectory->pose_at(ts), o.lidar,
-                                      hash_combine(stable_hash64(id + "/lidar"), static_cast<std::uint64_t>(ts)));
+      const auto pts =
+          simulate_sweep(scene, texture, w.rig, w.trajectory->pose_at(ts), o.lidar,
+                         hash_combine(stable_hash64(id + "/lidar"), static_cast<std::uint64_t>(ts)));
       write_table(sweep_table(pts), result.log_dir / "sensors" / "lidar" / fmt::format("{}.feather", ts));
     });
     result.lidar_sweeps = sched.lidar.size();
@@ -576,28 +636,43 @@ SimResult simulate_log(const SimOptions& o) {
   truth["city"] = w.city;
   truth["duration_s"] = w.duration_s;
   truth["start_timestamp_ns"] = w.start_ns;
-  if (w.analytic) truth["ground"] = w.analytic->params();
-  else truth["ground"] = {{"type", "raster"}, {"file", (fs::path("..") / id / "map" / npy_path.filename()).string()},
-                          {"sim2_file", (fs::path("..") / id / "map" / sim2_path.filename()).string()}};
-  truth["ground_mesh"] = {{"x0_m", grid.x0}, {"y0_m", grid.y0}, {"res_m", grid.res}, {"rows", grid.rows},
-                          {"cols", grid.cols}, {"triangles", scene.ground_triangles()},
-                          {"vertex", "(r, c) at (x0 + (c + 0.5) res, y0 + (r + 0.5) res); quad (r,c)-(r,c+1)-(r+1,c+1) + (r,c)-(r+1,c+1)-(r+1,c)"}};
+  if (w.analytic)
+    truth["ground"] = w.analytic->params();
+  else
+    truth["ground"] = {{"type", "raster"},
+                       {"file", (fs::path("..") / id / "map" / npy_path.filename()).string()},
+                       {"sim2_file", (fs::path("..") / id / "map" / sim2_path.filename()).string()}};
+  truth["ground_mesh"] = {{"x0_m", grid.x0},
+                          {"y0_m", grid.y0},
+                          {"res_m", grid.res},
+                          {"rows", grid.rows},
+                          {"cols", grid.cols},
+                          {"triangles", scene.ground_triangles()},
+                          {"vertex",
+                           "(r, c) at (x0 + (c + 0.5) res, y0 + (r + 0.5) res); quad (r,c)-(r,c+1)-(r+1,c+1) "
+                           "+ (r,c)-(r+1,c+1)-(r+1,c)"}};
   truth["world_texture"] = texture.to_json();
   truth["boxes"] = json::array();
   for (const auto& b : w.boxes)
-    truth["boxes"].push_back({{"label", b.label}, {"min", {b.min_corner.x(), b.min_corner.y(), b.min_corner.z()}},
+    truth["boxes"].push_back({{"label", b.label},
+                              {"min", {b.min_corner.x(), b.min_corner.y(), b.min_corner.z()}},
                               {"max", {b.max_corner.x(), b.max_corner.y(), b.max_corner.z()}},
                               {"color", {b.color.x(), b.color.y(), b.color.z()}}});
   truth["changes"] = applied.events;
   truth["cameras"] = json::array();
   for (const auto& c : w.rig.cameras) truth["cameras"].push_back(camera_to_json(c));
-  truth["lidar"] = {{"azimuth_step_deg", o.lidar.azimuth_step_deg}, {"max_range_m", o.lidar.max_range_m},
-                    {"min_range_m", o.lidar.min_range_m}, {"units", json::array()}};
+  truth["lidar"] = {{"azimuth_step_deg", o.lidar.azimuth_step_deg},
+                    {"max_range_m", o.lidar.max_range_m},
+                    {"min_range_m", o.lidar.min_range_m},
+                    {"units", json::array()}};
   for (const auto& l : w.rig.lidars)
-    truth["lidar"]["units"].push_back({{"name", l.name}, {"egovehicle_SE3_lidar", pose_to_json(l.ego_SE3_lidar)},
-                                       {"elevations_deg", l.elevations_deg}, {"first_laser_number", l.first_laser_number}});
+    truth["lidar"]["units"].push_back({{"name", l.name},
+                                       {"egovehicle_SE3_lidar", pose_to_json(l.ego_SE3_lidar)},
+                                       {"elevations_deg", l.elevations_deg},
+                                       {"first_laser_number", l.first_laser_number}});
   if (w.route)
-    truth["route"] = {{"lane_ids", w.route->lane_ids}, {"movement", w.route->movement},
+    truth["route"] = {{"lane_ids", w.route->lane_ids},
+                      {"movement", w.route->movement},
                       {"from_arm", w.town.arms[static_cast<std::size_t>(w.route->from_arm)].name},
                       {"to_arm", w.town.arms[static_cast<std::size_t>(w.route->to_arm)].name}};
   truth["timestamps"] = {{"lidar", sched.lidar}, {"cameras", sched.cameras}};

@@ -34,18 +34,18 @@ struct SimOptions {
   std::filesystem::path out_root;
   std::optional<std::filesystem::path> from_log;  // real-log mode
   std::uint64_t seed = 1;
-  std::optional<double> duration_s;               // default: default_duration_s / real pose span
+  std::optional<double> duration_s;  // default: default_duration_s / real pose span
   std::string changes;
   double default_duration_s = 6.0;
   double camera_rate_hz = 20.0;
   double lidar_rate_hz = 10.0;
   int jpeg_quality = 75;
-  std::string city = "PIT";                        // a real AV2 city code (see docs)
-  double cruise_speed_min_mps = 8.0;               // the seed picks the cruise speed in [min, max]
+  std::string city = "PIT";           // a real AV2 city code (see docs)
+  double cruise_speed_min_mps = 8.0;  // the seed picks the cruise speed in [min, max]
   double cruise_speed_max_mps = 12.0;
-  double scene_radius_m = 120.0;                   // true ground simulated this far around the drive
-  double raster_margin_m = 5.0;                    // written raster: NaN beyond this from the drivable area
-  double orthophoto_m_per_px = 0.05;               // truth orthophoto PNG (0 = none)
+  double scene_radius_m = 120.0;      // true ground simulated this far around the drive
+  double raster_margin_m = 5.0;       // written raster: NaN beyond this from the drivable area
+  double orthophoto_m_per_px = 0.05;  // truth orthophoto PNG (0 = none)
   double orthophoto_margin_m = 20.0;
   bool write_cameras = true;
   bool write_lidar = true;
@@ -69,7 +69,7 @@ struct SimResult {
   std::filesystem::path truth_dir;
   std::size_t camera_images = 0;
   std::size_t lidar_sweeps = 0;
-  double camera_ms_per_image = 0;  // wall time of render + encode + write, averaged
+  double camera_ms_per_image = 0;            // wall time of render + encode + write, averaged
   std::size_t texture_cache_peak_bytes = 0;  // largest camera texture cache held
   std::size_t texture_cache_tiles_filled = 0;
   std::uint64_t slipped_rays_recast = 0;  // camera + LiDAR rays re-cast after slipping through the ground

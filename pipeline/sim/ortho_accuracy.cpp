@@ -93,7 +93,8 @@ std::vector<FrameAccuracy> measure_ortho_accuracy(const fs::path& out_root, cons
   const IngestShard shard = load_ingest_shard(out_root / log_id / "ingest");
   const WorldTexture texture = load_truth_texture(truth_dir);
   // Where the log's raster knows the ground: the only place an orthoimage can be observed.
-  const GroundRaster ground = GroundRaster::load(log_dir / shard.files.ground_height, log_dir / shard.files.sim2);
+  const GroundRaster ground =
+      GroundRaster::load(log_dir / shard.files.ground_height, log_dir / shard.files.sim2);
   std::vector<FrameAccuracy> results;
   for (const ShardFrame& frame : shard.frames) {
     const std::string ts = std::to_string(frame.timestamp_ns);
@@ -138,8 +139,8 @@ std::vector<FrameAccuracy> measure_ortho_accuracy(const fs::path& out_root, cons
     acc.offset_px = std::hypot(shift.x, shift.y);
     acc.after_warmup = static_cast<int>(results.size()) >= options.warmup_frames;
     results.push_back(acc);
-    spdlog::info("{} frame {}: coverage {:.1f} %, PSNR {:.2f} dB, offset {:.3f} px", log_id, ts, 100 * acc.coverage,
-                 acc.psnr_db, acc.offset_px);
+    spdlog::info("{} frame {}: coverage {:.1f} %, PSNR {:.2f} dB, offset {:.3f} px", log_id, ts,
+                 100 * acc.coverage, acc.psnr_db, acc.offset_px);
   }
   return results;
 }
@@ -166,31 +167,39 @@ json accuracy_to_json(const std::string& log_id, const std::vector<FrameAccuracy
                 {"offset_px", offset / n}};
   };
   for (const auto& f : frames)
-    out["frames"].push_back({{"timestamp_ns", f.timestamp_ns}, {"coverage", f.coverage},
-                             {"coverage_observed", f.coverage_observed}, {"coverage_window", f.coverage_window},
+    out["frames"].push_back({{"timestamp_ns", f.timestamp_ns},
+                             {"coverage", f.coverage},
+                             {"coverage_observed", f.coverage_observed},
+                             {"coverage_window", f.coverage_window},
                              {"filled", f.filled},
-                             {"psnr_db", f.psnr_db}, {"offset_px", f.offset_px}, {"offset_x_px", f.offset_x_px},
-                             {"offset_y_px", f.offset_y_px}, {"after_warmup", f.after_warmup}});
+                             {"psnr_db", f.psnr_db},
+                             {"offset_px", f.offset_px},
+                             {"offset_x_px", f.offset_x_px},
+                             {"offset_y_px", f.offset_y_px},
+                             {"after_warmup", f.after_warmup}});
   out["mean"] = mean_of(false);
   out["mean_after_warmup"] = mean_of(true);
   return out;
 }
 
 int run_accuracy_main(int argc, char** argv) {
-  CLI::App app("Measures the orthoimages of a simulated log against the simulator's ground truth and prints one "
-               "JSON object: per-frame coverage (observed share of the canvas), PSNR over observed pixels "
-               "(psnr_db) and registration offset (offset_px, phase correlation), with their means; when "
-               "OUT/<log_id>/egoview exists also the ego-view map's accuracy (\"egoview\", "
-               "ego_marking_on_paint, ego_corner_offset_px; see sim/ego_accuracy.h).",
-               "tbv-accuracy");
+  CLI::App app(
+      "Measures the orthoimages of a simulated log against the simulator's ground truth and prints one "
+      "JSON object: per-frame coverage (observed share of the canvas), PSNR over observed pixels "
+      "(psnr_db) and registration offset (offset_px, phase correlation), with their means; when "
+      "OUT/<log_id>/egoview exists also the ego-view map's accuracy (\"egoview\", "
+      "ego_marking_on_paint, ego_corner_offset_px; see sim/ego_accuracy.h).",
+      "tbv-accuracy");
   std::string out_root, truth_dir, log_dir, config_path, write_path, unoccluded_out;
   AccuracyOptions options;
-  app.add_option("--out", out_root, "Output root of the pipeline run (OUT/<log_id>/ortho, ingest)")->required();
+  app.add_option("--out", out_root, "Output root of the pipeline run (OUT/<log_id>/ortho, ingest)")
+      ->required();
   app.add_option("--truth", truth_dir, "The log's ground-truth folder LOGS_ROOT/<log_id>.truth")->required();
   app.add_option("--config", config_path, "Config the run used (bev section; default configs/default.yaml)");
   app.add_option("--warmup-frames", options.warmup_frames, "Frames excluded from mean_after_warmup");
-  app.add_option("--ego-unoccluded-out", unoccluded_out,
-                 "Output root of a tbv-egoview run with egoview.occlusion=false (ego_occluded_marking_drawn)");
+  app.add_option(
+      "--ego-unoccluded-out", unoccluded_out,
+      "Output root of a tbv-egoview run with egoview.occlusion=false (ego_occluded_marking_drawn)");
   app.add_option("--write", write_path, "Also write the JSON to this file (atomically)");
   app.add_option("log", log_dir, "The raw log folder (its name is the log id)")->required();
   app.set_version_flag("--version", std::string(kToolVersion));
@@ -201,7 +210,8 @@ int run_accuracy_main(int argc, char** argv) {
   }
   init_logging("tbv-accuracy", Verbosity::Quiet);
   try {
-    const Config config = Config::load_file(config_path.empty() ? default_config_path() : fs::path(config_path));
+    const Config config =
+        Config::load_file(config_path.empty() ? default_config_path() : fs::path(config_path));
     fs::path dir = log_dir;
     if (dir.filename().empty()) dir = dir.parent_path();
     const std::string log_id = dir.filename().string();

@@ -26,8 +26,8 @@ struct FrameAccuracy {
   double coverage_observed = 0;  // directly observed / pixels where the raster knows the ground
   double coverage_window = 0;    // valid / all pixels of the window
   double filled = 0;             // hole-filled pixels / all pixels
-  double psnr_db = 0;        // over observed pixels; 0 when none
-  double offset_px = 0;      // |(dx, dy)|
+  double psnr_db = 0;            // over observed pixels; 0 when none
+  double offset_px = 0;          // |(dx, dy)|
   double offset_x_px = 0, offset_y_px = 0;
   bool after_warmup = false;  // the ring buffer held 10 casts by this frame
 };
@@ -41,7 +41,8 @@ struct AccuracyOptions {
 /// truth.json holds the world texture).
 std::vector<FrameAccuracy> measure_ortho_accuracy(const std::filesystem::path& out_root,
                                                   const std::filesystem::path& truth_dir,
-                                                  const std::filesystem::path& log_dir, const BevCanvasSpec& canvas,
+                                                  const std::filesystem::path& log_dir,
+                                                  const BevCanvasSpec& canvas,
                                                   const AccuracyOptions& options = {});
 
 /// {"log_id", "frames": [...], "mean": {...}, "mean_after_warmup": {...}}.

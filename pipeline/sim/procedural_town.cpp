@@ -15,7 +15,9 @@ namespace {
 constexpr int kArms = 4;  // east, north, west, south: counter-clockwise
 constexpr int kBikeIndex = 9;
 
-double round_cm(double v) { return std::round(v * 100.0) / 100.0; }
+double round_cm(double v) {
+  return std::round(v * 100.0) / 100.0;
+}
 
 double smoothstep(double t) {
   t = std::clamp(t, 0.0, 1.0);
@@ -113,7 +115,8 @@ class TownBuilder {
   AnalyticGroundParams ground_params() const {
     AnalyticGroundParams g;
     g.reference_xy = p_.center;
-    g.wave_direction_rad = 0.6 + 0.5 * static_cast<double>(stable_hash64(fmt::format("wave{}", seed_)) % 1000) / 1000.0;
+    g.wave_direction_rad =
+        0.6 + 0.5 * static_cast<double>(stable_hash64(fmt::format("wave{}", seed_)) % 1000) / 1000.0;
     for (const auto& arm : town_.arms) {
       Polyline2 axis{p_.center};
       axis.insert(axis.end(), arm.centerline.begin(), arm.centerline.end());
@@ -127,8 +130,10 @@ class TownBuilder {
     const double end = static_cast<double>(town_.arms[arm].centerline.size() - 1);
     std::vector<double> b{s0};
     while (b.back() + p_.segment_length_m < end) b.push_back(b.back() + p_.segment_length_m);
-    if (end - b.back() < p_.segment_length_m / 2 && b.size() > 1) b.back() = end;
-    else b.push_back(end);
+    if (end - b.back() < p_.segment_length_m / 2 && b.size() > 1)
+      b.back() = end;
+    else
+      b.push_back(end);
     return b;
   }
 
@@ -281,8 +286,8 @@ class TownBuilder {
       town_.map.pedestrian_crossings.push_back(pc);
       // The pipeline's stop line runs from each intersection lane's first right-boundary vertex
       // to its first left-boundary vertex: together, the entry line across the inbound side.
-      town_.stop_lines.push_back({city3(arm.point(arm.entry_s_m, hw)).head<2>(),
-                                  city3(arm.point(arm.entry_s_m, 0.0)).head<2>()});
+      town_.stop_lines.push_back(
+          {city3(arm.point(arm.entry_s_m, hw)).head<2>(), city3(arm.point(arm.entry_s_m, 0.0)).head<2>()});
     }
   }
 
@@ -309,7 +314,8 @@ class TownBuilder {
   }
 
   void add_parked_cars() {
-    static const Rgb colours[] = {{38, 40, 48}, {70, 22, 24}, {28, 28, 30}, {58, 60, 66}, {24, 36, 60}, {50, 46, 40}};
+    static const Rgb colours[] = {{38, 40, 48}, {70, 22, 24}, {28, 28, 30},
+                                  {58, 60, 66}, {24, 36, 60}, {50, 46, 40}};
     for (int i = 0; i < p_.parked_cars; ++i) {
       const std::uint64_t h = stable_hash64(fmt::format("parked_car/{}/{}", seed_, i));
       const int a = i % kArms;

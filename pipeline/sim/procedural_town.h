@@ -21,20 +21,20 @@ namespace tbv::sim {
 
 struct TownParams {
   Eigen::Vector2d center{1200.0, 2200.0};
-  double lane_width_ew_m = 3.5;   // east/west road
-  int lanes_ew = 2;               // per direction
-  double lane_width_ns_m = 3.6;   // north/south road
+  double lane_width_ew_m = 3.5;  // east/west road
+  int lanes_ew = 2;              // per direction
+  double lane_width_ns_m = 3.6;  // north/south road
   int lanes_ns = 1;
-  double bike_width_m = 1.8;      // bike lane on both sides of the north/south road
+  double bike_width_m = 1.8;  // bike lane on both sides of the north/south road
   double arm_length_m = 190.0;
-  double segment_length_m = 36.0; // lane segments are split at these arc lengths
+  double segment_length_m = 36.0;  // lane segments are split at these arc lengths
   double north_curve_start_m = 40.0;
   double north_curve_length_m = 100.0;
-  double north_curve_deg = -30.0; // heading change of the north arm (negative: bends east)
-  double corner_margin_m = 1.5;   // intersection box beyond the crossing road's edge
-  double crosswalk_start_m = 0.5; // arm arc length of the crosswalk's near edge
+  double north_curve_deg = -30.0;  // heading change of the north arm (negative: bends east)
+  double corner_margin_m = 1.5;    // intersection box beyond the crossing road's edge
+  double crosswalk_start_m = 0.5;  // arm arc length of the crosswalk's near edge
   double crosswalk_width_m = 3.0;
-  double stop_gap_m = 1.0;        // crosswalk far edge -> stop line / intersection entry
+  double stop_gap_m = 1.0;  // crosswalk far edge -> stop line / intersection entry
   int parked_cars = 6;
   // Cars parked in the bike lanes of the north/south road, over the line between the bike lane
   // and the traffic lane, just past the crosswalk: they stand on markings, so the ego-view's
@@ -52,10 +52,10 @@ struct TownRoute {
 
 /// Per-arm description kept for painting, changes and the truth file.
 struct TownArm {
-  std::string name;            // east, north, west, south
-  Polyline2 centerline;        // 1 m samples from the intersection box edge outwards
-  double half_width_m = 0;     // kerb to kerb / 2
-  double entry_s_m = 0;        // arc length of the stop line / intersection entry
+  std::string name;         // east, north, west, south
+  Polyline2 centerline;     // 1 m samples from the intersection box edge outwards
+  double half_width_m = 0;  // kerb to kerb / 2
+  double entry_s_m = 0;     // arc length of the stop line / intersection entry
   std::vector<std::int64_t> crosswalk_ids;
   /// City point at arc length s and lateral offset (positive = left of the outward direction).
   Eigen::Vector2d point(double s, double offset) const;

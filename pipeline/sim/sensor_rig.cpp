@@ -55,17 +55,29 @@ const std::vector<std::string>& tbv_camera_order() {
 
 nlohmann::json pose_to_json(const SE3& pose) {
   const Eigen::Quaterniond q = pose.quaternion().normalized();
-  return {{"qw", q.w()}, {"qx", q.x()}, {"qy", q.y()}, {"qz", q.z()},
-          {"tx_m", pose.translation().x()}, {"ty_m", pose.translation().y()}, {"tz_m", pose.translation().z()}};
+  return {{"qw", q.w()},
+          {"qx", q.x()},
+          {"qy", q.y()},
+          {"qz", q.z()},
+          {"tx_m", pose.translation().x()},
+          {"ty_m", pose.translation().y()},
+          {"tz_m", pose.translation().z()}};
 }
 
 SE3 pose_from_json(const nlohmann::json& j) {
-  return SE3::from_quaternion(j.at("qw"), j.at("qx"), j.at("qy"), j.at("qz"), j.at("tx_m"), j.at("ty_m"), j.at("tz_m"));
+  return SE3::from_quaternion(j.at("qw"), j.at("qx"), j.at("qy"), j.at("qz"), j.at("tx_m"), j.at("ty_m"),
+                              j.at("tz_m"));
 }
 
 nlohmann::json camera_to_json(const SimCamera& c) {
-  return {{"name", c.name}, {"width_px", c.width}, {"height_px", c.height}, {"fx_px", c.fx}, {"fy_px", c.fy},
-          {"cx_px", c.cx}, {"cy_px", c.cy}, {"egovehicle_SE3_camera", pose_to_json(c.ego_SE3_cam)},
+  return {{"name", c.name},
+          {"width_px", c.width},
+          {"height_px", c.height},
+          {"fx_px", c.fx},
+          {"fy_px", c.fy},
+          {"cx_px", c.cx},
+          {"cy_px", c.cy},
+          {"egovehicle_SE3_camera", pose_to_json(c.ego_SE3_cam)},
           {"phase_offset_ns", c.phase_offset_ns}};
 }
 
@@ -95,8 +107,8 @@ SensorRig procedural_rig() {
       c.width = 1550;
       c.height = 2048;
       c.fx = c.fy = 1686.2;
-      c.cx = 771.31;  // not W/2 = 775: a pipeline using the image centre is caught
-      c.cy = 1030.47; // not H/2 = 1024
+      c.cx = 771.31;   // not W/2 = 775: a pipeline using the image centre is caught
+      c.cy = 1030.47;  // not H/2 = 1024
     } else {
       c.width = 1024;
       c.height = 775;
@@ -114,7 +126,8 @@ SensorRig procedural_rig() {
               SE3(Eigen::AngleAxisd(-0.0102, Eigen::Vector3d::UnitZ()).toRotationMatrix(), {1.35, 0.0, 1.64}),
               default_beam_elevations_deg(), 0};
   SimLidar down{"down_lidar",
-                SE3((Eigen::AngleAxisd(0.0071, Eigen::Vector3d::UnitZ()) * Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()))
+                SE3((Eigen::AngleAxisd(0.0071, Eigen::Vector3d::UnitZ()) *
+                     Eigen::AngleAxisd(M_PI, Eigen::Vector3d::UnitX()))
                         .toRotationMatrix(),
                     {1.35, 0.0, 1.53}),
                 default_beam_elevations_deg(), 32};
@@ -127,13 +140,15 @@ SensorRig rig_from_log(const std::filesystem::path& log_dir) {
   const auto extr = feather::Table::read_file(log_dir / "calibration" / "egovehicle_SE3_sensor.feather");
   std::map<std::string, SE3> poses;
   const auto names = extr.strings("sensor_name");
-  const auto qw = extr.doubles("qw"), qx = extr.doubles("qx"), qy = extr.doubles("qy"), qz = extr.doubles("qz");
+  const auto qw = extr.doubles("qw"), qx = extr.doubles("qx"), qy = extr.doubles("qy"),
+             qz = extr.doubles("qz");
   const auto tx = extr.doubles("tx_m"), ty = extr.doubles("ty_m"), tz = extr.doubles("tz_m");
   for (std::size_t i = 0; i < names.size(); ++i)
     poses[names[i]] = SE3::from_quaternion(qw[i], qx[i], qy[i], qz[i], tx[i], ty[i], tz[i], extr.source());
   SensorRig rig = procedural_rig();  // phases and lidar beams; geometry replaced below
   const auto cam_names = intr.strings("sensor_name");
-  const auto fx = intr.doubles("fx_px"), fy = intr.doubles("fy_px"), cx = intr.doubles("cx_px"), cy = intr.doubles("cy_px");
+  const auto fx = intr.doubles("fx_px"), fy = intr.doubles("fy_px"), cx = intr.doubles("cx_px"),
+             cy = intr.doubles("cy_px");
   const auto k1 = intr.doubles("k1"), k2 = intr.doubles("k2"), k3 = intr.doubles("k3");
   const auto hh = intr.doubles("height_px"), ww = intr.doubles("width_px");
   for (SimCamera& c : rig.cameras) {
@@ -165,8 +180,11 @@ void add_pandas_metadata(feather::Table& table) {
   for (const auto& c : table.columns()) {
     const std::string t(feather::type_name(c.type()));
     const std::string pandas = t == "utf8" ? "unicode" : t;
-    cols.push_back({{"name", c.name()}, {"field_name", c.name()}, {"pandas_type", pandas},
-                    {"numpy_type", t == "utf8" ? "object" : t}, {"metadata", nullptr}});
+    cols.push_back({{"name", c.name()},
+                    {"field_name", c.name()},
+                    {"pandas_type", pandas},
+                    {"numpy_type", t == "utf8" ? "object" : t},
+                    {"metadata", nullptr}});
   }
   const nlohmann::json meta = {{"index_columns", nlohmann::json::array()},
                                {"column_indexes", nlohmann::json::array()},
@@ -184,8 +202,13 @@ feather::Table intrinsics_table(const SensorRig& rig) {
     const SimCamera* c = rig.find_camera(name);
     TBV_CHECK(c != nullptr, "sim rig", "camera '{}' missing", name);
     names.push_back(name);
-    fx.push_back(c->fx); fy.push_back(c->fy); cx.push_back(c->cx); cy.push_back(c->cy);
-    k1.push_back(c->k1); k2.push_back(c->k2); k3.push_back(c->k3);
+    fx.push_back(c->fx);
+    fy.push_back(c->fy);
+    cx.push_back(c->cx);
+    cy.push_back(c->cy);
+    k1.push_back(c->k1);
+    k2.push_back(c->k2);
+    k3.push_back(c->k3);
     h.push_back(static_cast<std::uint16_t>(c->height));
     w.push_back(static_cast<std::uint16_t>(c->width));
   }
@@ -211,7 +234,10 @@ feather::Table extrinsics_table(const SensorRig& rig) {
     names.push_back(name);
     Eigen::Quaterniond quat = pose.quaternion();
     quat.normalize();
-    q[0].push_back(quat.w()); q[1].push_back(quat.x()); q[2].push_back(quat.y()); q[3].push_back(quat.z());
+    q[0].push_back(quat.w());
+    q[1].push_back(quat.x());
+    q[2].push_back(quat.y());
+    q[3].push_back(quat.z());
     for (int i = 0; i < 3; ++i) tr[i].push_back(pose.translation()[i]);
   };
   for (const auto& name : tbv_camera_order()) add(name, rig.find_camera(name)->ego_SE3_cam);
@@ -226,14 +252,16 @@ feather::Table extrinsics_table(const SensorRig& rig) {
   return t;
 }
 
-SensorSchedule make_schedule(std::int64_t start_ns, double duration_s, const SensorRig& rig, double camera_rate_hz,
-                             double lidar_rate_hz, std::uint64_t seed) {
+SensorSchedule make_schedule(std::int64_t start_ns, double duration_s, const SensorRig& rig,
+                             double camera_rate_hz, double lidar_rate_hz, std::uint64_t seed) {
   SensorSchedule s;
   const auto end_ns = start_ns + static_cast<std::int64_t>(std::llround(duration_s * 1e9));
   const auto lidar_period = static_cast<std::int64_t>(std::llround(1e9 / lidar_rate_hz));
   const auto cam_period = static_cast<std::int64_t>(std::llround(1e9 / camera_rate_hz));
   for (std::int64_t k = 0;; ++k) {
-    const std::int64_t jitter = 1000 * static_cast<std::int64_t>(mix64(hash_combine(seed, 1000 + static_cast<std::uint64_t>(k))) % 300);
+    const std::int64_t jitter =
+        1000 *
+        static_cast<std::int64_t>(mix64(hash_combine(seed, 1000 + static_cast<std::uint64_t>(k))) % 300);
     const std::int64_t ts = start_ns + k * lidar_period + jitter;
     if (ts >= end_ns) break;
     s.lidar.push_back(ts);
@@ -242,7 +270,8 @@ SensorSchedule make_schedule(std::int64_t start_ns, double duration_s, const Sen
     auto& list = s.cameras[cam.name];
     const std::uint64_t cam_seed = hash_combine(seed, stable_hash64(cam.name));
     for (std::int64_t j = 0;; ++j) {
-      const std::int64_t jitter = static_cast<std::int64_t>(mix64(hash_combine(cam_seed, static_cast<std::uint64_t>(j))) % 9000);
+      const std::int64_t jitter =
+          static_cast<std::int64_t>(mix64(hash_combine(cam_seed, static_cast<std::uint64_t>(j))) % 9000);
       const std::int64_t ts = start_ns + cam.phase_offset_ns + j * cam_period + jitter;
       if (ts >= end_ns) break;
       list.push_back(ts);

@@ -20,7 +20,10 @@ Eigen::Vector3d grid_centre(const HeightGrid& g) {
   double zsum = 0;
   std::size_t n = 0;
   for (std::size_t i = 0; i < g.z.size(); i += 97)
-    if (std::isfinite(g.z[i])) { zsum += g.z[i]; ++n; }
+    if (std::isfinite(g.z[i])) {
+      zsum += g.z[i];
+      ++n;
+    }
   return {std::round(g.x0 + g.cols * g.res / 2), std::round(g.y0 + g.rows * g.res / 2),
           n ? std::round(zsum / static_cast<double>(n)) : 0.0};
 }
@@ -45,8 +48,8 @@ SimScene::SimScene(const HeightGrid& ground, std::vector<SimBox> boxes) : boxes_
   // Ground: vertices at grid nodes, two triangles per cell whose four corners are known.
   RTCGeometry geom = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
   const std::size_t nv = ground.rows * ground.cols;
-  auto* v = static_cast<float*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                       3 * sizeof(float), nv));
+  auto* v = static_cast<float*>(
+      rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3, 3 * sizeof(float), nv));
   for (std::size_t r = 0; r < ground.rows; ++r)
     for (std::size_t c = 0; c < ground.cols; ++c) {
       const Eigen::Vector2d q = ground.vertex_xy(r, c);
@@ -83,7 +86,7 @@ SimScene::SimScene(const HeightGrid& ground, std::vector<SimBox> boxes) : boxes_
   ground_triangles_ = idx.size() / 3;
   TBV_CHECK(ground_triangles_ > 0, "sim scene", "ground grid has no complete cell");
   auto* ib = static_cast<unsigned*>(rtcSetNewGeometryBuffer(geom, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                           3 * sizeof(unsigned), ground_triangles_));
+                                                            3 * sizeof(unsigned), ground_triangles_));
   std::memcpy(ib, idx.data(), idx.size() * sizeof(unsigned));
   rtcCommitGeometry(geom);
   ground_geom_ = rtcAttachGeometry(scene_, geom);
@@ -92,9 +95,9 @@ SimScene::SimScene(const HeightGrid& ground, std::vector<SimBox> boxes) : boxes_
   if (!boxes_.empty()) {
     RTCGeometry bg = rtcNewGeometry(device_, RTC_GEOMETRY_TYPE_TRIANGLE);
     auto* bv = static_cast<float*>(rtcSetNewGeometryBuffer(bg, RTC_BUFFER_TYPE_VERTEX, 0, RTC_FORMAT_FLOAT3,
-                                                          3 * sizeof(float), 8 * boxes_.size()));
+                                                           3 * sizeof(float), 8 * boxes_.size()));
     auto* bi = static_cast<unsigned*>(rtcSetNewGeometryBuffer(bg, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
-                                                             3 * sizeof(unsigned), 12 * boxes_.size()));
+                                                              3 * sizeof(unsigned), 12 * boxes_.size()));
     // Corner k: bit 0 -> x max, bit 1 -> y max, bit 2 -> z max. 12 triangles, 2 per face.
     static const unsigned faces[12][3] = {{0, 2, 3}, {0, 3, 1}, {4, 5, 7}, {4, 7, 6}, {0, 1, 5}, {0, 5, 4},
                                           {2, 6, 7}, {2, 7, 3}, {0, 4, 6}, {0, 6, 2}, {1, 3, 7}, {1, 7, 5}};
@@ -137,24 +140,28 @@ RayHit SimScene::make_hit(bool hit, float t, float ngx, float ngy, float ngz, un
   return h;
 }
 
-bool SimScene::slipped(const float* o, const float* d, bool hit, unsigned geom, const float* ng, float t_end) const {
+bool SimScene::slipped(const float* o, const float* d, bool hit, unsigned geom, const float* ng,
+                       float t_end) const {
   if (hit) {
     // The ground seen from below: the ray is under the surface.
-    return geom == ground_geom_ && (ng[2] >= 0 ? 1.0f : -1.0f) * (ng[0] * d[0] + ng[1] * d[1] + ng[2] * d[2]) > 0;
+    return geom == ground_geom_ &&
+           (ng[2] >= 0 ? 1.0f : -1.0f) * (ng[0] * d[0] + ng[1] * d[1] + ng[2] * d[2]) > 0;
   }
   if (d[2] >= 0) return false;
   // Where the missed ray ends over the grid: at its far limit, where it leaves the grid's
   // rectangle, or where it passes below the lowest vertex, whichever comes first (pulled back
   // 1 mm). Under the surface there = it went through it.
   const double x0 = grid_x0_, y0 = grid_y0_;
-  const double x1 = x0 + grid_res_ * static_cast<double>(cell_cols_), y1 = y0 + grid_res_ * static_cast<double>(cell_rows_);
+  const double x1 = x0 + grid_res_ * static_cast<double>(cell_cols_),
+               y1 = y0 + grid_res_ * static_cast<double>(cell_rows_);
   double t = std::min(static_cast<double>(t_end), (z_min_ - o[2]) / static_cast<double>(d[2]));
   if (d[0] != 0) t = std::min(t, ((d[0] > 0 ? x1 : x0) - o[0]) / static_cast<double>(d[0]));
   if (d[1] != 0) t = std::min(t, ((d[1] > 0 ? y1 : y0) - o[1]) / static_cast<double>(d[1]));
   t -= 1e-3;
   if (t <= 0) return false;
   const double col = (o[0] + d[0] * t - x0) / grid_res_, row = (o[1] + d[1] * t - y0) / grid_res_;
-  if (!(col >= 0 && row >= 0 && col < static_cast<double>(cell_cols_) && row < static_cast<double>(cell_rows_)))
+  if (!(col >= 0 && row >= 0 && col < static_cast<double>(cell_cols_) &&
+        row < static_cast<double>(cell_rows_)))
     return false;
   const auto c = static_cast<std::size_t>(col), r = static_cast<std::size_t>(row);
   if (!complete_cell_[r * cell_cols_ + c]) return false;
@@ -210,7 +217,8 @@ void SimScene::repair_slips(RTCRayHit16& rh, const int* mask, const float* t_far
   bool any = false;
   for (int i = 0; i < 16; ++i) {
     const bool hit = rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
-    const float facing = rh.hit.Ng_x[i] * rh.ray.dir_x[i] + rh.hit.Ng_y[i] * rh.ray.dir_y[i] + rh.hit.Ng_z[i] * rh.ray.dir_z[i];
+    const float facing = rh.hit.Ng_x[i] * rh.ray.dir_x[i] + rh.hit.Ng_y[i] * rh.ray.dir_y[i] +
+                         rh.hit.Ng_z[i] * rh.ray.dir_z[i];
     const bool from_below = rh.hit.geomID[i] == ground_geom_ && (rh.hit.Ng_z[i] >= 0 ? facing : -facing) > 0;
     any = any || (mask[i] && (hit ? from_below : rh.ray.dir_z[i] < 0));
   }
@@ -241,7 +249,8 @@ void SimScene::repair_slips(RTCRayHit16& rh, const int* mask, const float* t_far
   }
 }
 
-RayHit SimScene::cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_far, double t_near) const {
+RayHit SimScene::cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir, double t_far,
+                      double t_near) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   RTCRayHit rh;
@@ -263,17 +272,18 @@ RayHit SimScene::cast(const Eigen::Vector3d& origin, const Eigen::Vector3d& dir,
   rh.hit.Ng_x = rh.hit.Ng_y = rh.hit.Ng_z = 0.0f;
   rtcIntersect1(scene_, &ctx, &rh);
   {
-    const float o[3] = {rh.ray.org_x, rh.ray.org_y, rh.ray.org_z}, d[3] = {rh.ray.dir_x, rh.ray.dir_y, rh.ray.dir_z};
+    const float o[3] = {rh.ray.org_x, rh.ray.org_y, rh.ray.org_z},
+                d[3] = {rh.ray.dir_x, rh.ray.dir_y, rh.ray.dir_z};
     const float ng[3] = {rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z};
     if (slipped(o, d, rh.hit.geomID != RTC_INVALID_GEOMETRY_ID, rh.hit.geomID, ng, static_cast<float>(t_far)))
       recast_nudged(rh, static_cast<float>(t_near), static_cast<float>(t_far));
   }
-  return make_hit(rh.hit.geomID != RTC_INVALID_GEOMETRY_ID, rh.ray.tfar, rh.hit.Ng_x, rh.hit.Ng_y, rh.hit.Ng_z,
-                  rh.hit.geomID, rh.hit.primID, origin, dir);
+  return make_hit(rh.hit.geomID != RTC_INVALID_GEOMETRY_ID, rh.ray.tfar, rh.hit.Ng_x, rh.hit.Ng_y,
+                  rh.hit.Ng_z, rh.hit.geomID, rh.hit.primID, origin, dir);
 }
 
-void SimScene::cast16(const Eigen::Vector3d& origin, const Eigen::Vector3d* dirs, const bool* valid, double t_far,
-                      RayHit* hits) const {
+void SimScene::cast16(const Eigen::Vector3d& origin, const Eigen::Vector3d* dirs, const bool* valid,
+                      double t_far, RayHit* hits) const {
   RTCIntersectContext ctx;
   rtcInitIntersectContext(&ctx);
   ctx.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
@@ -304,7 +314,8 @@ void SimScene::cast16(const Eigen::Vector3d& origin, const Eigen::Vector3d* dirs
   repair_slips(rh, mask, far);
   for (int i = 0; i < 16; ++i)
     hits[i] = valid[i] ? make_hit(rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID, rh.ray.tfar[i], rh.hit.Ng_x[i],
-                                  rh.hit.Ng_y[i], rh.hit.Ng_z[i], rh.hit.geomID[i], rh.hit.primID[i], origin, dirs[i])
+                                  rh.hit.Ng_y[i], rh.hit.Ng_z[i], rh.hit.geomID[i], rh.hit.primID[i], origin,
+                                  dirs[i])
                        : RayHit{};
 }
 
@@ -321,8 +332,8 @@ float slab_exit(float oz, float dz, float z_min, float z_max, float t_far) {
 
 }  // namespace
 
-void SimScene::cast16(const Eigen::Vector3d& origin, const float* dir_x, const float* dir_y, const float* dir_z,
-                      const bool* valid, float t_far, Hits16& hits) const {
+void SimScene::cast16(const Eigen::Vector3d& origin, const float* dir_x, const float* dir_y,
+                      const float* dir_z, const bool* valid, float t_far, Hits16& hits) const {
   alignas(64) RTCRayHit16 rh;
   alignas(64) int mask[16];
   alignas(64) float far[16];
@@ -367,7 +378,8 @@ void SimScene::cast16(const Eigen::Vector3d& origin, const float* dir_x, const f
     const float gx = rh.hit.Ng_x[i], gy = rh.hit.Ng_y[i], gz = rh.hit.Ng_z[i];
     const float len = std::sqrt(gx * gx + gy * gy + gz * gz);
     // Facing the origin: flip when the normal points along the ray.
-    const float s = (gx * dir_x[i] + gy * dir_y[i] + gz * dir_z[i] > 0 ? -1.0f : 1.0f) / (len > 0 ? len : 1.0f);
+    const float s =
+        (gx * dir_x[i] + gy * dir_y[i] + gz * dir_z[i] > 0 ? -1.0f : 1.0f) / (len > 0 ? len : 1.0f);
     hits.nx[i] = gx * s;
     hits.ny[i] = gy * s;
     hits.nz[i] = gz * s;

@@ -12,9 +12,8 @@
 // from below. Every cast re-casts such a ray along a direction turned by 2e-5 rad sideways (off
 // the vertex by far more than the rounding, by well under a pixel: 0.9 mm at 45 m) and keeps
 // that hit when it is a proper one.
-#include <embree3/rtcore.h>
-
 #include <Eigen/Core>
+#include <embree3/rtcore.h>
 
 #include <atomic>
 #include <cstdint>
@@ -27,10 +26,10 @@ namespace tbv::sim {
 
 struct RayHit {
   bool hit = false;
-  double t = 0;                     // along the (unit) direction, metres
-  Eigen::Vector3d point = Eigen::Vector3d::Zero();   // city frame
-  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ(); // unit, facing the ray origin
-  int box = -1;                     // index into boxes(), -1 = ground
+  double t = 0;                                       // along the (unit) direction, metres
+  Eigen::Vector3d point = Eigen::Vector3d::Zero();    // city frame
+  Eigen::Vector3d normal = Eigen::Vector3d::UnitZ();  // unit, facing the ray origin
+  int box = -1;                                       // index into boxes(), -1 = ground
 };
 
 class SimScene {

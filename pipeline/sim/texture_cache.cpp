@@ -14,7 +14,7 @@ namespace tbv::sim {
 namespace {
 
 constexpr float kFixedScale = 64.0f;  // texels are stored as uint16 in 1/64 grey levels
-constexpr std::size_t kChannels = 4;    // RGB + pad: one 8-byte load per texel
+constexpr std::size_t kChannels = 4;  // RGB + pad: one 8-byte load per texel
 constexpr std::int64_t kCoordOffset = std::int64_t{1} << 29;  // tile indices are biased into 30 bits
 
 std::uint64_t tile_key(int level, std::int64_t tx, std::int64_t ty) {
@@ -31,14 +31,17 @@ struct TextureCache::Tile {
   std::vector<std::uint16_t> rgb;            // (T + 1)^2 texels, row-major by y, RGB + 1 pad
 };
 
-TextureCache::Cursor::Cursor() { key_.fill(~std::uint64_t{0}); }
+TextureCache::Cursor::Cursor() {
+  key_.fill(~std::uint64_t{0});
+}
 TextureCache::Cursor::~Cursor() = default;
 
 TextureCache::TextureCache(const WorldTexture& texture, TextureCacheOptions options)
     : texture_(texture), o_(options) {
-  TBV_CHECK(o_.levels >= 1 && o_.levels <= Cursor::kMaxLevels, "TextureCache", "levels {} not in 1..{}", o_.levels,
-            Cursor::kMaxLevels);
-  TBV_CHECK(o_.tile_texels >= 4 && o_.tile_texels <= 1024 && std::has_single_bit(static_cast<unsigned>(o_.tile_texels)),
+  TBV_CHECK(o_.levels >= 1 && o_.levels <= Cursor::kMaxLevels, "TextureCache", "levels {} not in 1..{}",
+            o_.levels, Cursor::kMaxLevels);
+  TBV_CHECK(o_.tile_texels >= 4 && o_.tile_texels <= 1024 &&
+                std::has_single_bit(static_cast<unsigned>(o_.tile_texels)),
             "TextureCache", "tile_texels {} must be a power of two in 4..1024", o_.tile_texels);
   TBV_CHECK(o_.level0_texel_m > 0, "TextureCache", "level0_texel_m must be positive");
   for (int l = 0; l < o_.levels; ++l) {
@@ -86,8 +89,8 @@ void TextureCache::fill(Tile& t, int level, std::int64_t tx, std::int64_t ty) co
   filled_.fetch_add(1, std::memory_order_relaxed);
 }
 
-const TextureCache::Tile& TextureCache::find_or_fill(int level, std::uint64_t key, std::int64_t tx, std::int64_t ty,
-                                                     Cursor& cursor) const {
+const TextureCache::Tile& TextureCache::find_or_fill(int level, std::uint64_t key, std::int64_t tx,
+                                                     std::int64_t ty, Cursor& cursor) const {
   const std::size_t mask = slots_.size() - 1;
   std::unique_ptr<Tile> mine;
   auto& slots = slots_;
@@ -102,7 +105,8 @@ const TextureCache::Tile& TextureCache::find_or_fill(int level, std::uint64_t ke
         mine = new_tile(key);
       }
       Tile* expected = nullptr;
-      if (slots[i].compare_exchange_strong(expected, mine.get(), std::memory_order_acq_rel, std::memory_order_acquire)) {
+      if (slots[i].compare_exchange_strong(expected, mine.get(), std::memory_order_acq_rel,
+                                           std::memory_order_acquire)) {
         Tile* won = mine.release();
         fill(*won, level, tx, ty);
         won->last_epoch.store(epoch_, std::memory_order_relaxed);
@@ -118,7 +122,8 @@ const TextureCache::Tile& TextureCache::find_or_fill(int level, std::uint64_t ke
         live_tiles_.fetch_sub(1, std::memory_order_relaxed);
       }
       while (t->ready.load(std::memory_order_acquire) == 0) t->ready.wait(0, std::memory_order_acquire);
-      if (t->last_epoch.load(std::memory_order_relaxed) != epoch_) t->last_epoch.store(epoch_, std::memory_order_relaxed);
+      if (t->last_epoch.load(std::memory_order_relaxed) != epoch_)
+        t->last_epoch.store(epoch_, std::memory_order_relaxed);
       return *t;
     }
   }
@@ -132,7 +137,8 @@ const TextureCache::Tile& TextureCache::find_or_fill(int level, std::uint64_t ke
   return *scratch;
 }
 
-const TextureCache::Tile& TextureCache::tile(int level, std::int64_t tx, std::int64_t ty, Cursor& cursor) const {
+const TextureCache::Tile& TextureCache::tile(int level, std::int64_t tx, std::int64_t ty,
+                                             Cursor& cursor) const {
   const std::uint64_t key = tile_key(level, tx, ty);
   const auto l = static_cast<std::size_t>(level);
   if (cursor.key_[l] == key && cursor.tile_[l]) return *cursor.tile_[l];
@@ -146,8 +152,10 @@ Rgb TextureCache::texel(int level, std::int64_t i, std::int64_t j, Cursor& curso
   const int shift = shift_;
   const std::int64_t tx = i >> shift, ty = j >> shift;  // arithmetic shift = floor division
   const Tile& t = tile(level, tx, ty, cursor);
-  const auto li = static_cast<std::size_t>(i - (tx << shift)), lj = static_cast<std::size_t>(j - (ty << shift));
-  const std::uint16_t* p = t.rgb.data() + kChannels * (lj * static_cast<std::size_t>(o_.tile_texels + 1) + li);
+  const auto li = static_cast<std::size_t>(i - (tx << shift)),
+             lj = static_cast<std::size_t>(j - (ty << shift));
+  const std::uint16_t* p =
+      t.rgb.data() + kChannels * (lj * static_cast<std::size_t>(o_.tile_texels + 1) + li);
   return Rgb(p[0], p[1], p[2]) * (1.0f / kFixedScale);
 }
 
@@ -170,14 +178,16 @@ Rgb TextureCache::sample_level(int level, double x, double y, Cursor& cursor) co
   // All four channels at once (the same arithmetic per channel as the scalar path).
   const __m128i zero = _mm_setzero_si128();
   auto load = [&](const std::uint16_t* texel) {
-    return _mm_cvtepi32_ps(_mm_unpacklo_epi16(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(texel)), zero));
+    return _mm_cvtepi32_ps(
+        _mm_unpacklo_epi16(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(texel)), zero));
   };
   const __m128 va = _mm_set1_ps(a), vb = _mm_set1_ps(b);
   const __m128 p0 = load(p), p1 = load(p + kChannels), q0 = load(q), q1 = load(q + kChannels);
   const __m128 top = _mm_add_ps(p0, _mm_mul_ps(_mm_sub_ps(p1, p0), va));
   const __m128 bottom = _mm_add_ps(q0, _mm_mul_ps(_mm_sub_ps(q1, q0), va));
   alignas(16) float out[4];
-  _mm_store_ps(out, _mm_mul_ps(_mm_add_ps(top, _mm_mul_ps(_mm_sub_ps(bottom, top), vb)), _mm_set1_ps(1.0f / kFixedScale)));
+  _mm_store_ps(out, _mm_mul_ps(_mm_add_ps(top, _mm_mul_ps(_mm_sub_ps(bottom, top), vb)),
+                               _mm_set1_ps(1.0f / kFixedScale)));
   return Rgb(out[0], out[1], out[2]);
 #else
   Rgb c;
@@ -200,7 +210,8 @@ Rgb TextureCache::sample(double x, double y, double footprint_m, Cursor& cursor)
   const int l = static_cast<int>((bits >> 52) & 0x7FF) - 1023;  // scaled in [2^l, 2^(l+1))
   const int top = o_.levels - 1;
   if (l >= top) return sample_level(top, x, y, cursor);
-  const auto w = static_cast<float>(std::bit_cast<double>((bits & 0x000FFFFFFFFFFFFFull) | 0x3FF0000000000000ull) - 1.0);
+  const auto w =
+      static_cast<float>(std::bit_cast<double>((bits & 0x000FFFFFFFFFFFFFull) | 0x3FF0000000000000ull) - 1.0);
   const Rgb fine = sample_level(l, x, y, cursor);
   const Rgb coarse = sample_level(l + 1, x, y, cursor);
   return fine + (coarse - fine) * w;

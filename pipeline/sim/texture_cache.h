@@ -94,7 +94,8 @@ class TextureCache {
 
  private:
   const Tile& tile(int level, std::int64_t tx, std::int64_t ty, Cursor& cursor) const;
-  const Tile& find_or_fill(int level, std::uint64_t key, std::int64_t tx, std::int64_t ty, Cursor& cursor) const;
+  const Tile& find_or_fill(int level, std::uint64_t key, std::int64_t tx, std::int64_t ty,
+                           Cursor& cursor) const;
   void fill(Tile& t, int level, std::int64_t tx, std::int64_t ty) const;
   std::unique_ptr<Tile> new_tile(std::uint64_t key) const;
 
@@ -106,7 +107,8 @@ class TextureCache {
   int shift_ = 6;           // log2(tile_texels)
   std::size_t max_tiles_ = 0;
   std::uint32_t epoch_ = 0;
-  mutable std::vector<std::atomic<Tile*>> slots_;  // open addressing, linear probing, never deleted concurrently
+  mutable std::vector<std::atomic<Tile*>>
+      slots_;  // open addressing, linear probing, never deleted concurrently
   mutable std::atomic<std::size_t> live_tiles_{0};
   mutable std::atomic<std::size_t> filled_{0};
 };

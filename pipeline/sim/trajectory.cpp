@@ -22,7 +22,8 @@ Polyline2 lane_centerline(const LaneSegment& lane) {
   const int n = std::max(2, static_cast<int>(std::ceil(len / 0.5)) + 1);
   const Polyline2 a = resample_by_arc_length(l, n), b = resample_by_arc_length(r, n);
   Polyline2 c;
-  for (int i = 0; i < n; ++i) c.push_back((a[static_cast<std::size_t>(i)] + b[static_cast<std::size_t>(i)]) / 2);
+  for (int i = 0; i < n; ++i)
+    c.push_back((a[static_cast<std::size_t>(i)] + b[static_cast<std::size_t>(i)]) / 2);
   return c;
 }
 
@@ -68,7 +69,9 @@ double RouteDrive::arc_length_at(double t) const {
   return s_of_ms_[i] * (1 - f) + s_of_ms_[i + 1] * f;
 }
 
-Eigen::Vector2d RouteDrive::point(double s) const { return point_at_arc_length(path_, s); }
+Eigen::Vector2d RouteDrive::point(double s) const {
+  return point_at_arc_length(path_, s);
+}
 
 SE3 RouteDrive::pose_at(std::int64_t ts) const {
   const double t = static_cast<double>(ts - start_ns_) * 1e-9;

@@ -18,8 +18,8 @@ struct DriveOptions {
   double cruise_speed_mps = 10.0;
   double turn_speed_mps = 7.0;
   double brake_mps2 = 2.0;
-  double ego_height_m = 0.33;       // rear-axle origin above the ground
-  double turn_at_fraction = 0.45;   // the intersection entry is reached at this fraction of the drive
+  double ego_height_m = 0.33;      // rear-axle origin above the ground
+  double turn_at_fraction = 0.45;  // the intersection entry is reached at this fraction of the drive
 };
 
 class Trajectory {
@@ -31,8 +31,8 @@ class Trajectory {
 
 class RouteDrive : public Trajectory {
  public:
-  RouteDrive(const VectorMap& map, const TownRoute& route, const AnalyticGround& ground, const DriveOptions& options,
-             std::int64_t start_ns, double duration_s);
+  RouteDrive(const VectorMap& map, const TownRoute& route, const AnalyticGround& ground,
+             const DriveOptions& options, std::int64_t start_ns, double duration_s);
   SE3 pose_at(std::int64_t timestamp_ns) const override;
   const Polyline2& path() const { return path_; }
   /// Arc length along path() driven at time t (seconds after the start).

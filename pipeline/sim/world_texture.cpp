@@ -17,7 +17,9 @@ namespace {
 using Vec2 = Eigen::Vector2d;
 
 // ---------------------------------------------------------------- small helpers
-double clamp01(double v) { return std::clamp(v, 0.0, 1.0); }
+double clamp01(double v) {
+  return std::clamp(v, 0.0, 1.0);
+}
 
 /// Box-filter coverage of a half-plane edge at signed distance e (positive = inside).
 double edge_coverage(double e, double footprint) {
@@ -25,7 +27,9 @@ double edge_coverage(double e, double footprint) {
   return clamp01(e / footprint + 0.5);
 }
 
-double cross2(const Vec2& a, const Vec2& b) { return a.x() * b.y() - a.y() * b.x(); }
+double cross2(const Vec2& a, const Vec2& b) {
+  return a.x() * b.y() - a.y() * b.x();
+}
 
 bool segments_cross(const Vec2& p, const Vec2& q, const Vec2& a, const Vec2& b) {
   const double d1 = cross2(q - p, a - p), d2 = cross2(q - p, b - p);
@@ -44,8 +48,8 @@ double segment_distance(const Vec2& q, const Vec2& a, const Vec2& b, double* t_o
 }
 
 double lattice(std::int64_t ix, std::int64_t iy, std::uint64_t seed) {
-  const std::uint64_t h = mix64(seed ^ mix64(static_cast<std::uint64_t>(ix) * 0x9E3779B97F4A7C15ull ^
-                                                   static_cast<std::uint64_t>(iy)));
+  const std::uint64_t h = mix64(
+      seed ^ mix64(static_cast<std::uint64_t>(ix) * 0x9E3779B97F4A7C15ull ^ static_cast<std::uint64_t>(iy)));
   return static_cast<double>(h >> 11) / static_cast<double>(1ull << 53) * 2.0 - 1.0;
 }
 
@@ -62,12 +66,20 @@ double value_noise(double x, double y, double cell, std::uint64_t seed) {
 }
 
 /// Octave weight: fades a noise octave out once the footprint exceeds its cell.
-double octave_weight(double cell, double footprint) { return clamp01(1.0 - footprint / cell); }
+double octave_weight(double cell, double footprint) {
+  return clamp01(1.0 - footprint / cell);
+}
 
-Rgb lerp(const Rgb& a, const Rgb& b, double t) { return a + (b - a) * static_cast<float>(t); }
+Rgb lerp(const Rgb& a, const Rgb& b, double t) {
+  return a + (b - a) * static_cast<float>(t);
+}
 
-nlohmann::json rgb_json(const Rgb& c) { return {c.x(), c.y(), c.z()}; }
-Rgb rgb_from(const nlohmann::json& j) { return {j.at(0).get<float>(), j.at(1).get<float>(), j.at(2).get<float>()}; }
+nlohmann::json rgb_json(const Rgb& c) {
+  return {c.x(), c.y(), c.z()};
+}
+Rgb rgb_from(const nlohmann::json& j) {
+  return {j.at(0).get<float>(), j.at(1).get<float>(), j.at(2).get<float>()};
+}
 nlohmann::json line_json(const Polyline2& l) {
   nlohmann::json a = nlohmann::json::array();
   for (const auto& p : l) a.push_back({p.x(), p.y()});
@@ -80,23 +92,40 @@ Polyline2 line_from(const nlohmann::json& j) {
 }
 
 // ---------------------------------------------------------------- lane marks -> strokes
-struct LineSpec { double offset; bool dashed; bool is_double; };
+struct LineSpec {
+  double offset;
+  bool dashed;
+  bool is_double;
+};
 
 std::vector<LineSpec> mark_lines(LaneMarkType m, bool right_side, double o) {
   using L = LaneMarkType;
   switch (m) {
-    case L::SolidWhite: case L::SolidYellow: case L::SolidBlue: return {{0, false, false}};
-    case L::DashedWhite: case L::DashedYellow: return {{0, true, false}};
-    case L::DoubleSolidWhite: case L::DoubleSolidYellow: return {{o, false, true}, {-o, false, true}};
-    case L::DoubleDashWhite: case L::DoubleDashYellow: return {{o, true, true}, {-o, true, true}};
+    case L::SolidWhite:
+    case L::SolidYellow:
+    case L::SolidBlue:
+      return {{0, false, false}};
+    case L::DashedWhite:
+    case L::DashedYellow:
+      return {{0, true, false}};
+    case L::DoubleSolidWhite:
+    case L::DoubleSolidYellow:
+      return {{o, false, true}, {-o, false, true}};
+    case L::DoubleDashWhite:
+    case L::DoubleDashYellow:
+      return {{o, true, true}, {-o, true, true}};
     // The first-named pattern is on the lane's side (AV2 describes a double mark from inside out).
-    case L::SolidDashWhite: case L::SolidDashYellow:
+    case L::SolidDashWhite:
+    case L::SolidDashYellow:
       return right_side ? std::vector<LineSpec>{{o, false, true}, {-o, true, true}}
                         : std::vector<LineSpec>{{o, true, true}, {-o, false, true}};
-    case L::DashSolidWhite: case L::DashSolidYellow:
+    case L::DashSolidWhite:
+    case L::DashSolidYellow:
       return right_side ? std::vector<LineSpec>{{o, true, true}, {-o, false, true}}
                         : std::vector<LineSpec>{{o, false, true}, {-o, true, true}};
-    case L::None: case L::Unknown: return {};
+    case L::None:
+    case L::Unknown:
+      return {};
   }
   return {};
 }
@@ -104,10 +133,17 @@ std::vector<LineSpec> mark_lines(LaneMarkType m, bool right_side, double o) {
 Rgb mark_rgb(LaneMarkType m, const TextureParams& p) {
   using L = LaneMarkType;
   switch (m) {
-    case L::DashedYellow: case L::DoubleSolidYellow: case L::DoubleDashYellow: case L::SolidYellow:
-    case L::SolidDashYellow: case L::DashSolidYellow: return p.yellow_paint;
-    case L::SolidBlue: return p.blue_paint;
-    default: return p.white_paint;
+    case L::DashedYellow:
+    case L::DoubleSolidYellow:
+    case L::DoubleDashYellow:
+    case L::SolidYellow:
+    case L::SolidDashYellow:
+    case L::DashSolidYellow:
+      return p.yellow_paint;
+    case L::SolidBlue:
+      return p.blue_paint;
+    default:
+      return p.white_paint;
   }
 }
 
@@ -124,15 +160,26 @@ PaintPolygon band(const Vec2& a, const Vec2& b, double width, const Rgb& color, 
 
 // ---------------------------------------------------------------- params JSON
 void to_json(nlohmann::json& j, const TextureParams& p) {
-  j = {{"seed", std::to_string(p.seed)}, {"asphalt", rgb_json(p.asphalt)}, {"kerb", rgb_json(p.kerb)},
-       {"sidewalk", rgb_json(p.sidewalk)}, {"grass", rgb_json(p.grass)},
-       {"white_paint", rgb_json(p.white_paint)}, {"yellow_paint", rgb_json(p.yellow_paint)},
-       {"blue_paint", rgb_json(p.blue_paint)}, {"kerb_width_m", p.kerb_width_m},
-       {"sidewalk_width_m", p.sidewalk_width_m}, {"line_width_m", p.line_width_m},
-       {"double_line_width_m", p.double_line_width_m}, {"double_line_offset_m", p.double_line_offset_m},
-       {"dash_on_m", p.dash_on_m}, {"dash_off_m", p.dash_off_m}, {"stop_line_width_m", p.stop_line_width_m},
-       {"crosswalk_bar_m", p.crosswalk_bar_m}, {"crosswalk_period_m", p.crosswalk_period_m},
-       {"crosswalk_inset_m", p.crosswalk_inset_m}, {"noise_amplitude", p.noise_amplitude}};
+  j = {{"seed", std::to_string(p.seed)},
+       {"asphalt", rgb_json(p.asphalt)},
+       {"kerb", rgb_json(p.kerb)},
+       {"sidewalk", rgb_json(p.sidewalk)},
+       {"grass", rgb_json(p.grass)},
+       {"white_paint", rgb_json(p.white_paint)},
+       {"yellow_paint", rgb_json(p.yellow_paint)},
+       {"blue_paint", rgb_json(p.blue_paint)},
+       {"kerb_width_m", p.kerb_width_m},
+       {"sidewalk_width_m", p.sidewalk_width_m},
+       {"line_width_m", p.line_width_m},
+       {"double_line_width_m", p.double_line_width_m},
+       {"double_line_offset_m", p.double_line_offset_m},
+       {"dash_on_m", p.dash_on_m},
+       {"dash_off_m", p.dash_off_m},
+       {"stop_line_width_m", p.stop_line_width_m},
+       {"crosswalk_bar_m", p.crosswalk_bar_m},
+       {"crosswalk_period_m", p.crosswalk_period_m},
+       {"crosswalk_inset_m", p.crosswalk_inset_m},
+       {"noise_amplitude", p.noise_amplitude}};
 }
 
 void from_json(const nlohmann::json& j, TextureParams& p) {
@@ -241,8 +288,10 @@ void WorldTexture::build_zone_index() {
   double xmin = 1e300, ymin = 1e300, xmax = -1e300, ymax = -1e300;
   for (const auto& ring : drivable_)
     for (const auto& q : ring) {
-      xmin = std::min(xmin, q.x()); ymin = std::min(ymin, q.y());
-      xmax = std::max(xmax, q.x()); ymax = std::max(ymax, q.y());
+      xmin = std::min(xmin, q.x());
+      ymin = std::min(ymin, q.y());
+      xmax = std::max(xmax, q.x());
+      ymax = std::max(ymax, q.y());
     }
   if (drivable_.empty()) return;
   const double pad = kZoneRadius + 2 * zcell_;
@@ -258,8 +307,9 @@ void WorldTexture::build_zone_index() {
   std::vector<Eigen::Vector4d> boxes;
   for (const auto& ring : drivable_) {
     Eigen::Vector4d b(1e300, 1e300, -1e300, -1e300);
-    for (const auto& q : ring) b = Eigen::Vector4d(std::min(b[0], q.x()), std::min(b[1], q.y()),
-                                                   std::max(b[2], q.x()), std::max(b[3], q.y()));
+    for (const auto& q : ring)
+      b = Eigen::Vector4d(std::min(b[0], q.x()), std::min(b[1], q.y()), std::max(b[2], q.x()),
+                          std::max(b[3], q.y()));
     boxes.push_back(b);
   }
   auto inside_any = [&](const Vec2& q, int skip) {
@@ -273,13 +323,18 @@ void WorldTexture::build_zone_index() {
   };
   auto centre = [&](int r, int c) { return Vec2(zx0_ + (c + 0.5) * zcell_, zy0_ + (r + 0.5) * zcell_); };
   auto for_cells_near = [&](const Vec2& a, const Vec2& b, double reach, auto&& fn) {
-    const int c0 = std::max(0, static_cast<int>(std::floor((std::min(a.x(), b.x()) - reach - zx0_) / zcell_)));
-    const int c1 = std::min(zcols_ - 1, static_cast<int>(std::floor((std::max(a.x(), b.x()) + reach - zx0_) / zcell_)));
-    const int r0 = std::max(0, static_cast<int>(std::floor((std::min(a.y(), b.y()) - reach - zy0_) / zcell_)));
-    const int r1 = std::min(zrows_ - 1, static_cast<int>(std::floor((std::max(a.y(), b.y()) + reach - zy0_) / zcell_)));
+    const int c0 =
+        std::max(0, static_cast<int>(std::floor((std::min(a.x(), b.x()) - reach - zx0_) / zcell_)));
+    const int c1 =
+        std::min(zcols_ - 1, static_cast<int>(std::floor((std::max(a.x(), b.x()) + reach - zx0_) / zcell_)));
+    const int r0 =
+        std::max(0, static_cast<int>(std::floor((std::min(a.y(), b.y()) - reach - zy0_) / zcell_)));
+    const int r1 =
+        std::min(zrows_ - 1, static_cast<int>(std::floor((std::max(a.y(), b.y()) + reach - zy0_) / zcell_)));
     for (int r = r0; r <= r1; ++r)
       for (int c = c0; c <= c1; ++c)
-        if (segment_distance(centre(r, c), a, b) <= reach) fn(zone_[static_cast<std::size_t>(r) * zcols_ + c], r, c);
+        if (segment_distance(centre(r, c), a, b) <= reach)
+          fn(zone_[static_cast<std::size_t>(r) * zcols_ + c], r, c);
   };
 
   for (std::uint32_t pi = 0; pi < drivable_.size(); ++pi) {
@@ -298,13 +353,15 @@ void WorldTexture::build_zone_index() {
       // Outer-boundary pieces: sub-segments whose outside neighbourhood is not drivable.
       const double len = (b - a).norm();
       const int pieces = std::max(1, static_cast<int>(std::ceil(len / 0.5)));
-      const Vec2 out_n = ccw ? Vec2((b - a).y(), -(b - a).x()).normalized() : Vec2(-(b - a).y(), (b - a).x()).normalized();
+      const Vec2 out_n =
+          ccw ? Vec2((b - a).y(), -(b - a).x()).normalized() : Vec2(-(b - a).y(), (b - a).x()).normalized();
       for (int k = 0; k < pieces; ++k) {
         const Vec2 p0 = a + (b - a) * (static_cast<double>(k) / pieces);
         const Vec2 p1 = a + (b - a) * (static_cast<double>(k + 1) / pieces);
         if (inside_any((p0 + p1) / 2 + out_n * 0.02, -1)) continue;
-        for_cells_near(p0, p1, kZoneRadius + half_diag,
-                       [&](ZoneCell& cell, int, int) { cell.exterior.push_back({p0, p1}); });
+        for_cells_near(p0, p1, kZoneRadius + half_diag, [&](ZoneCell& cell, int, int) {
+          cell.exterior.push_back({p0, p1});
+        });
       }
     }
   }
@@ -346,7 +403,8 @@ double WorldTexture::drivable_signed_distance(double x, double y, double limit) 
     bool in = cell.centre_inside[i] != 0;
     const auto& ring = drivable_[cell.polygons[i]];
     for (const auto& e : cell.parity_edges)
-      if (e.polygon == cell.polygons[i] && segments_cross(centre, q, ring[e.vertex], ring[(e.vertex + 1) % ring.size()]))
+      if (e.polygon == cell.polygons[i] &&
+          segments_cross(centre, q, ring[e.vertex], ring[(e.vertex + 1) % ring.size()]))
         in = !in;
     inside = in;
   }
@@ -366,8 +424,10 @@ void WorldTexture::build_paint_index() {
   double xmin = 1e300, ymin = 1e300, xmax = -1e300, ymax = -1e300;
   auto grow = [&](const Polyline2& l) {
     for (const auto& q : l) {
-      xmin = std::min(xmin, q.x()); ymin = std::min(ymin, q.y());
-      xmax = std::max(xmax, q.x()); ymax = std::max(ymax, q.y());
+      xmin = std::min(xmin, q.x());
+      ymin = std::min(ymin, q.y());
+      xmax = std::max(xmax, q.x());
+      ymax = std::max(ymax, q.y());
     }
   };
   for (const auto& s : paint_.strokes) {
@@ -402,8 +462,10 @@ void WorldTexture::build_paint_index() {
   for (std::uint32_t i = 0; i < paint_.polygons.size(); ++i) {
     double x0 = 1e300, y0 = 1e300, x1 = -1e300, y1 = -1e300;
     for (const auto& q : paint_.polygons[i].ring) {
-      x0 = std::min(x0, q.x()); y0 = std::min(y0, q.y());
-      x1 = std::max(x1, q.x()); y1 = std::max(y1, q.y());
+      x0 = std::min(x0, q.x());
+      y0 = std::min(y0, q.y());
+      x1 = std::max(x1, q.x());
+      y1 = std::max(y1, q.y());
     }
     add_box(x0 - kMaxFootprintHalf, y0 - kMaxFootprintHalf, x1 + kMaxFootprintHalf, y1 + kMaxFootprintHalf,
             {i, 0, true});
@@ -431,7 +493,8 @@ double WorldTexture::composite_paint(double x, double y, double fp, Rgb* color) 
       double sd = -1e300;  // max over edges of the outside distance (convex ring)
       for (std::size_t k = 0; k < ring.size(); ++k) {
         const Vec2 a = ring[k], b = ring[(k + 1) % ring.size()];
-        const Vec2 n = ccw ? Vec2((b - a).y(), -(b - a).x()).normalized() : Vec2(-(b - a).y(), (b - a).x()).normalized();
+        const Vec2 n =
+            ccw ? Vec2((b - a).y(), -(b - a).x()).normalized() : Vec2(-(b - a).y(), (b - a).x()).normalized();
         sd = std::max(sd, (q - a).dot(n));
       }
       cover = edge_coverage(-sd, fp);
@@ -448,7 +511,8 @@ double WorldTexture::composite_paint(double x, double y, double fp, Rgb* color) 
         if (cv > 0 && s.dashed) {
           const double along = arc[k] + t * (arc[k + 1] - arc[k]);
           const double m = std::fmod(along, period);
-          const double e = m < p_.dash_on_m ? std::min(m, p_.dash_on_m - m) : -std::min(m - p_.dash_on_m, period - m);
+          const double e =
+              m < p_.dash_on_m ? std::min(m, p_.dash_on_m - m) : -std::min(m - p_.dash_on_m, period - m);
           cv *= edge_coverage(e, fp);
         }
         cover = std::max(cover, cv);
@@ -478,10 +542,12 @@ Rgb WorldTexture::ground_color(double x, double y, double fp) const {
     const double w_kerb = edge_coverage(sd, fp);
     const double w_walk = edge_coverage(sd - p_.kerb_width_m, fp);
     const double w_grass = edge_coverage(sd - p_.sidewalk_width_m, fp);
-    const Rgb walk = p_.sidewalk + Rgb::Constant(static_cast<float>(0.6 * a * value_noise(x, y, 0.3, seed + 3) *
-                                                                    octave_weight(0.3, fp)));
-    const double g = value_noise(x, y, 0.4, seed + 4) * octave_weight(0.4, fp) + 0.6 * value_noise(x, y, 3.0, seed + 5);
-    const Rgb grass = p_.grass + Rgb(static_cast<float>(10 * g), static_cast<float>(14 * g), static_cast<float>(6 * g));
+    const Rgb walk = p_.sidewalk + Rgb::Constant(static_cast<float>(
+                                       0.6 * a * value_noise(x, y, 0.3, seed + 3) * octave_weight(0.3, fp)));
+    const double g =
+        value_noise(x, y, 0.4, seed + 4) * octave_weight(0.4, fp) + 0.6 * value_noise(x, y, 3.0, seed + 5);
+    const Rgb grass =
+        p_.grass + Rgb(static_cast<float>(10 * g), static_cast<float>(14 * g), static_cast<float>(6 * g));
     color = lerp(color, p_.kerb, w_kerb);
     color = lerp(color, walk, w_walk);
     color = lerp(color, grass, w_grass);
@@ -508,11 +574,15 @@ nlohmann::json WorldTexture::to_json() const {
   for (const auto& ring : drivable_) j["drivable_areas"].push_back(line_json(ring));
   j["strokes"] = nlohmann::json::array();
   for (const auto& s : paint_.strokes)
-    j["strokes"].push_back({{"line", line_json(s.line)}, {"half_width_m", s.half_width_m},
-                            {"color", rgb_json(s.color)}, {"dashed", s.dashed}, {"source", s.source}});
+    j["strokes"].push_back({{"line", line_json(s.line)},
+                            {"half_width_m", s.half_width_m},
+                            {"color", rgb_json(s.color)},
+                            {"dashed", s.dashed},
+                            {"source", s.source}});
   j["polygons"] = nlohmann::json::array();
   for (const auto& p : paint_.polygons)
-    j["polygons"].push_back({{"ring", line_json(p.ring)}, {"color", rgb_json(p.color)}, {"source", p.source}});
+    j["polygons"].push_back(
+        {{"ring", line_json(p.ring)}, {"color", rgb_json(p.color)}, {"source", p.source}});
   return j;
 }
 
@@ -523,10 +593,12 @@ WorldTexture WorldTexture::from_json(const nlohmann::json& j) {
     for (const auto& r : j.at("drivable_areas")) rings.push_back(line_from(r));
     PaintSet paint;
     for (const auto& s : j.at("strokes"))
-      paint.strokes.push_back({line_from(s.at("line")), s.at("half_width_m").get<double>(), rgb_from(s.at("color")),
-                               s.at("dashed").get<bool>(), s.at("source").get<std::string>()});
+      paint.strokes.push_back({line_from(s.at("line")), s.at("half_width_m").get<double>(),
+                               rgb_from(s.at("color")), s.at("dashed").get<bool>(),
+                               s.at("source").get<std::string>()});
     for (const auto& p : j.at("polygons"))
-      paint.polygons.push_back({line_from(p.at("ring")), rgb_from(p.at("color")), p.at("source").get<std::string>()});
+      paint.polygons.push_back(
+          {line_from(p.at("ring")), rgb_from(p.at("color")), p.at("source").get<std::string>()});
     return WorldTexture(std::move(params), std::move(rings), std::move(paint));
   } catch (const nlohmann::json::exception& e) {
     fail("truth.json: world_texture", "malformed: {}", e.what());

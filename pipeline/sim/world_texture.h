@@ -22,7 +22,7 @@
 namespace tbv::sim {
 
 struct TextureParams {
-  std::uint64_t seed = 0;                  // value-noise lattice seed
+  std::uint64_t seed = 0;  // value-noise lattice seed
   Rgb asphalt{82, 82, 86};
   Rgb kerb{188, 186, 180};
   Rgb sidewalk{168, 165, 158};
@@ -30,18 +30,18 @@ struct TextureParams {
   Rgb white_paint{236, 236, 230};
   Rgb yellow_paint{228, 184, 42};
   Rgb blue_paint{40, 80, 196};
-  double kerb_width_m = 0.15;              // band just outside the drivable area
-  double sidewalk_width_m = 3.0;           // kerb + concrete, measured from the drivable edge
-  double line_width_m = 0.15;              // single lane lines
-  double double_line_width_m = 0.12;       // each line of a double mark
-  double double_line_offset_m = 0.15;      // centre of each double line from the boundary
-  double dash_on_m = 3.0;                  // world dash rhythm (the pipeline's map draws 1 m/1 m)
+  double kerb_width_m = 0.15;          // band just outside the drivable area
+  double sidewalk_width_m = 3.0;       // kerb + concrete, measured from the drivable edge
+  double line_width_m = 0.15;          // single lane lines
+  double double_line_width_m = 0.12;   // each line of a double mark
+  double double_line_offset_m = 0.15;  // centre of each double line from the boundary
+  double dash_on_m = 3.0;              // world dash rhythm (the pipeline's map draws 1 m/1 m)
   double dash_off_m = 9.0;
-  double stop_line_width_m = 0.45;         // centred on the intersection-lane entry
-  double crosswalk_bar_m = 0.5;            // bar width along the walking axis
-  double crosswalk_period_m = 1.0;         // bar + gap
-  double crosswalk_inset_m = 0.15;         // bars stop this far inside the crossing's edges
-  double noise_amplitude = 7.0;            // grey levels, asphalt (0.6 m cells) + 0.5x fine grain
+  double stop_line_width_m = 0.45;  // centred on the intersection-lane entry
+  double crosswalk_bar_m = 0.5;     // bar width along the walking axis
+  double crosswalk_period_m = 1.0;  // bar + gap
+  double crosswalk_inset_m = 0.15;  // bars stop this far inside the crossing's edges
+  double noise_amplitude = 7.0;     // grey levels, asphalt (0.6 m cells) + 0.5x fine grain
 };
 
 void to_json(nlohmann::json& j, const TextureParams& p);
@@ -101,16 +101,23 @@ class WorldTexture {
   static constexpr double kZoneRadius = 7.0;  // |signed distance| is exact up to this
 
  private:
-  struct EdgeRef { std::uint32_t polygon; std::uint32_t vertex; };  // edge vertex -> vertex+1
+  struct EdgeRef {
+    std::uint32_t polygon;
+    std::uint32_t vertex;
+  };  // edge vertex -> vertex+1
   struct ZoneCell {
     bool centre_inside_union = false;
-    std::vector<std::uint32_t> polygons;        // polygons with an edge near the cell
-    std::vector<std::uint8_t> centre_inside;    // per entry of `polygons`
-    std::vector<EdgeRef> parity_edges;          // edges within the cell's half-diagonal
+    std::vector<std::uint32_t> polygons;                   // polygons with an edge near the cell
+    std::vector<std::uint8_t> centre_inside;               // per entry of `polygons`
+    std::vector<EdgeRef> parity_edges;                     // edges within the cell's half-diagonal
     std::vector<std::array<Eigen::Vector2d, 2>> exterior;  // outer-boundary pieces within reach,
     std::vector<double> exterior_lb;  // sorted by their distance to the cell centre (this list)
   };
-  struct PaintRef { std::uint32_t primitive; std::uint32_t segment; bool polygon; };
+  struct PaintRef {
+    std::uint32_t primitive;
+    std::uint32_t segment;
+    bool polygon;
+  };
   void build_zone_index();
   void build_paint_index();
   Rgb ground_color(double x, double y, double footprint) const;

@@ -1,4 +1,6 @@
 // tbv-accuracy: orthoimage accuracy against simulated ground truth (pipeline/sim/ortho_accuracy.h).
 #include "sim/ortho_accuracy.h"
 
-int main(int argc, char** argv) { return tbv::run_accuracy_main(argc, argv); }
+int main(int argc, char** argv) {
+  return tbv::run_accuracy_main(argc, argv);
+}

@@ -15,29 +15,38 @@
 
 int main(int argc, char** argv) {
   CLI::App app{
-      "tbv-simulate: simulate a log (7 ring cameras, 2 LiDARs, poses, calibration, vector map, ground raster) in\n"
-      "the exact AV2/TbV layout, plus LOGS_ROOT/<log_id>.truth/ (truth.json, annotations.json, orthophoto.png).\n"
+      "tbv-simulate: simulate a log (7 ring cameras, 2 LiDARs, poses, calibration, vector map, ground "
+      "raster) in\n"
+      "the exact AV2/TbV layout, plus LOGS_ROOT/<log_id>.truth/ (truth.json, annotations.json, "
+      "orthophoto.png).\n"
       "Deterministic: the same options give byte-identical files for any --threads. Prints the log id last."};
   tbv::sim::SimOptions o;
   std::string out_root, from_log, config_path;
   double duration = 0, az_step = 0;
   int jpeg_quality = 0, threads = 0;
   std::uint64_t seed = 1;
-  app.add_option("--out", out_root, "LOGS_ROOT: the log goes to LOGS_ROOT/<log_id>/, the truth to LOGS_ROOT/<log_id>.truth/")
+  app.add_option("--out", out_root,
+                 "LOGS_ROOT: the log goes to LOGS_ROOT/<log_id>/, the truth to LOGS_ROOT/<log_id>.truth/")
       ->required();
-  app.add_option("--from-log", from_log,
-                 "real-log mode: take the map, ground raster, poses and calibration of this AV2/TbV log folder "
-                 "and simulate cameras (non-front cameras at half resolution, as TbV) and LiDAR on them");
+  app.add_option(
+      "--from-log", from_log,
+      "real-log mode: take the map, ground raster, poses and calibration of this AV2/TbV log folder "
+      "and simulate cameras (non-front cameras at half resolution, as TbV) and LiDAR on them");
   app.add_option("--seed", seed, "world/noise seed (default 1); also determines the log id");
-  app.add_option("--duration", duration,
-                 "seconds to simulate (default: sim.duration_s = 6 s procedural; the real pose span in real-log mode)");
+  app.add_option(
+      "--duration", duration,
+      "seconds to simulate (default: sim.duration_s = 6 s procedural; the real pose span in real-log mode)");
   app.add_option("--changes", o.changes,
-                 "world edits that make the map stale, e.g. \"delete_crosswalk:1,insert_crosswalk:1,repaint:1,remove_line:1\"; "
+                 "world edits that make the map stale, e.g. "
+                 "\"delete_crosswalk:1,insert_crosswalk:1,repaint:1,remove_line:1\"; "
                  "written to <log_id>.truth/annotations.json in the TbV annotation schema");
-  app.add_option("--config", config_path, "simulator config (configs/sim.yaml documents every key); built-in defaults if absent");
-  app.add_option("--lidar-azimuth-step-deg", az_step, "LiDAR azimuth step in degrees (default sim.lidar.azimuth_step_deg = 0.8)");
+  app.add_option("--config", config_path,
+                 "simulator config (configs/sim.yaml documents every key); built-in defaults if absent");
+  app.add_option("--lidar-azimuth-step-deg", az_step,
+                 "LiDAR azimuth step in degrees (default sim.lidar.azimuth_step_deg = 0.8)");
   app.add_option("--jpeg-quality", jpeg_quality, "JPEG quality 1..100 (default sim.jpeg_quality = 75)");
-  app.add_option("--threads", threads, "worker threads (default: all cores); the output does not depend on it");
+  app.add_option("--threads", threads,
+                 "worker threads (default: all cores); the output does not depend on it");
   CLI11_PARSE(app, argc, argv);
   try {
     tbv::init_logging("tbv-simulate", tbv::Verbosity::Normal);
@@ -50,11 +59,14 @@ int main(int argc, char** argv) {
     if (jpeg_quality > 0) o.jpeg_quality = jpeg_quality;
     std::unique_ptr<tbb::global_control> limit;
     if (threads > 0)
-      limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+      limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
+                                                    static_cast<std::size_t>(threads));
     const auto result = tbv::sim::simulate_log(o);
-    spdlog::info("{}: {} camera images ({:.1f} ms each), {} LiDAR sweeps, {} rays re-cast after slipping through the ground",
-                 result.log_id, result.camera_images, result.camera_ms_per_image, result.lidar_sweeps,
-                 result.slipped_rays_recast);
+    spdlog::info(
+        "{}: {} camera images ({:.1f} ms each), {} LiDAR sweeps, {} rays re-cast after slipping through the "
+        "ground",
+        result.log_id, result.camera_images, result.camera_ms_per_image, result.lidar_sweeps,
+        result.slipped_rays_recast);
     std::cout << result.log_id << std::endl;
     return 0;
   } catch (const tbv::Error& e) {

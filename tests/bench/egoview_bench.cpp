@@ -46,8 +46,12 @@ void render_map(benchmark::State& state, bool occlusion) {
   for (auto _ : state) benchmark::DoNotOptimize(renderer.render(s->local, scene).data);
 }
 
-void BM_EgoMapRealLogOccluded(benchmark::State& state) { render_map(state, true); }
-void BM_EgoMapRealLogUnoccluded(benchmark::State& state) { render_map(state, false); }
+void BM_EgoMapRealLogOccluded(benchmark::State& state) {
+  render_map(state, true);
+}
+void BM_EgoMapRealLogUnoccluded(benchmark::State& state) {
+  render_map(state, false);
+}
 
 void BM_DepthMapRealSweep(benchmark::State& state) {
   const BenchScene* s = bench_scene();
@@ -56,7 +60,8 @@ void BM_DepthMapRealSweep(benchmark::State& state) {
     return;
   }
   const testing::RealEgoScene& r = s->real;
-  for (auto _ : state) benchmark::DoNotOptimize(DepthMap::from_sweep(r.points, SE3(), r.camera).values().data);
+  for (auto _ : state)
+    benchmark::DoNotOptimize(DepthMap::from_sweep(r.points, SE3(), r.camera).values().data);
 }
 
 BENCHMARK(BM_EgoMapRealLogOccluded)->Unit(benchmark::kMillisecond);

@@ -68,9 +68,10 @@ struct Rig {
   std::vector<PinholeCamera> cameras;
   std::vector<std::string> jpegs;  // one per camera
   Rig() {
-    const std::vector<std::pair<std::string, double>> rig{
-        {"ring_rear_left", 153},    {"ring_side_left", 99},    {"ring_front_left", 45}, {"ring_front_center", 0},
-        {"ring_front_right", -45}, {"ring_side_right", -99}, {"ring_rear_right", -153}};
+    const std::vector<std::pair<std::string, double>> rig{{"ring_rear_left", 153},   {"ring_side_left", 99},
+                                                          {"ring_front_left", 45},   {"ring_front_center", 0},
+                                                          {"ring_front_right", -45}, {"ring_side_right", -99},
+                                                          {"ring_rear_right", -153}};
     cv::RNG rng(12345);
     for (const auto& [name, yaw] : rig) {
       cameras.push_back(rig_camera(name, yaw));
@@ -126,13 +127,15 @@ void BM_OrthoFrame(benchmark::State& state, OrthoMode mode) {
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
     std::vector<cv::Mat> images = decode_all(r);
-    renderer.times().decode_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    renderer.times().decode_ms +=
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
     add_cast(renderer, r, std::move(images), cast++);
     const OrthoImage ortho = renderer.render(r.pose(cast - 1).translation().head<2>());
     const auto t1 = std::chrono::steady_clock::now();
     benchmark::DoNotOptimize(image::encode_jpeg(ortho.rgb, 90));
     benchmark::DoNotOptimize(image::encode_png(ortho.valid, 1));  // as the stage
-    renderer.times().encode_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
+    renderer.times().encode_ms +=
+        std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t1).count();
     valid += ortho.valid_fraction();
     ++frames;
   }
@@ -178,8 +181,9 @@ void BM_EmbreeFloor(benchmark::State& state) {
             for (int k = 0; k < 16; ++k) {
               const int i = col + k % 4, j = row + k / 4;
               valid[k] = (i < camera.width() && j < camera.height()) ? -1 : 0;
-              const Eigen::Vector3f d = R * camera.pixel_ray(std::min(i, camera.width() - 1),
-                                                             std::min(j, camera.height() - 1)).cast<float>();
+              const Eigen::Vector3f d =
+                  R * camera.pixel_ray(std::min(i, camera.width() - 1), std::min(j, camera.height() - 1))
+                          .cast<float>();
               rh.ray.org_x[k] = o.x();
               rh.ray.org_y[k] = o.y();
               rh.ray.org_z[k] = o.z();
@@ -203,11 +207,22 @@ void BM_EmbreeFloor(benchmark::State& state) {
       rays += static_cast<std::size_t>(camera.width()) * static_cast<std::size_t>(camera.height());
     }
   }
-  state.counters["Mrays_per_s"] = benchmark::Counter(static_cast<double>(rays) / 1e6, benchmark::Counter::kIsRate);
+  state.counters["Mrays_per_s"] =
+      benchmark::Counter(static_cast<double>(rays) / 1e6, benchmark::Counter::kIsRate);
 }
 
-BENCHMARK_CAPTURE(BM_OrthoFrame, raycast, OrthoMode::raycast)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(5);
-BENCHMARK_CAPTURE(BM_OrthoFrame, inverse, OrthoMode::inverse)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime()->Iterations(3);
+BENCHMARK_CAPTURE(BM_OrthoFrame, raycast, OrthoMode::raycast)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(5);
+BENCHMARK_CAPTURE(BM_OrthoFrame, inverse, OrthoMode::inverse)
+    ->Arg(1)
+    ->Arg(2)
+    ->Unit(benchmark::kMillisecond)
+    ->UseRealTime()
+    ->Iterations(3);
 BENCHMARK(BM_DecodeFloor)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 BENCHMARK(BM_EmbreeFloor)->Arg(1)->Arg(2)->Unit(benchmark::kMillisecond)->UseRealTime();
 

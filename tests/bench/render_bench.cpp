@@ -1,7 +1,6 @@
 // Map raster cost: ms per 2001^2 raster of the real sample map (skipped when the data is absent)
 // and of a synthetic grid of lanes, plus the PNG / JPEG encode time of such a raster.
 #include <benchmark/benchmark.h>
-
 #include <opencv2/imgcodecs.hpp>
 
 #include <cmath>
@@ -32,8 +31,10 @@ std::optional<std::filesystem::path> real_map_file() {
 VectorMap synthetic_map(const Eigen::Vector2d& centre) {
   VectorMap map;
   DrivableArea area;
-  area.boundary = {{centre.x() - 25, centre.y() - 25, 0}, {centre.x() + 25, centre.y() - 25, 0},
-                   {centre.x() + 25, centre.y() + 25, 0}, {centre.x() - 25, centre.y() + 25, 0}};
+  area.boundary = {{centre.x() - 25, centre.y() - 25, 0},
+                   {centre.x() + 25, centre.y() - 25, 0},
+                   {centre.x() + 25, centre.y() + 25, 0},
+                   {centre.x() - 25, centre.y() + 25, 0}};
   map.drivable_areas.push_back(area);
   for (int i = 0; i < 10; ++i) {
     LaneSegment lane;

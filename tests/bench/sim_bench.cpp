@@ -78,7 +78,8 @@ void BM_RingDriveCached(benchmark::State& state) {
       const auto t0 = std::chrono::steady_clock::now();
       auto img = tbv::sim::render_camera(w.scene, *cache, cam, pose, {}, static_cast<std::uint64_t>(frame));
       benchmark::DoNotOptimize(img.data);
-      const double ms = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+      const double ms =
+          std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
       const bool front = cam.name == "ring_front_center";
       (front ? front_ms : side_ms) += ms;
       (front ? front_cpu : side_cpu) += process_cpu_ms() - cpu0;
@@ -142,7 +143,8 @@ void BM_RingCastOnly(benchmark::State& state) {
           Packet& p = packets[c].emplace_back();
           for (int i = 0; i < 16; ++i) {
             const int u = std::min(px + i, cam.width - 1), v = py;
-            const Eigen::Vector3d d = (R * Eigen::Vector3d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1)).normalized();
+            const Eigen::Vector3d d =
+                (R * Eigen::Vector3d((u - cam.cx) / cam.fx, (v - cam.cy) / cam.fy, 1)).normalized();
             p.dx[i] = static_cast<float>(d.x());
             p.dy[i] = static_cast<float>(d.y());
             p.dz[i] = static_cast<float>(d.z());
@@ -162,8 +164,12 @@ void BM_RingCastOnly(benchmark::State& state) {
   state.counters["cpu_ns_per_px"] = cpu * 1e6 / pixels;
 }
 
-void BM_RenderFrontCenterAnalytic(benchmark::State& s) { render_analytic(s, "ring_front_center"); }
-void BM_RenderSideLeftAnalytic(benchmark::State& s) { render_analytic(s, "ring_side_left"); }
+void BM_RenderFrontCenterAnalytic(benchmark::State& s) {
+  render_analytic(s, "ring_front_center");
+}
+void BM_RenderSideLeftAnalytic(benchmark::State& s) {
+  render_analytic(s, "ring_side_left");
+}
 // 120 timestamps = one full 6 s drive from an empty cache (840 images, like a default log).
 BENCHMARK(BM_RingDriveCached)->Unit(benchmark::kMillisecond)->Iterations(kFramesPerDrive)->UseRealTime();
 BENCHMARK(BM_RingCastOnly)->Unit(benchmark::kMillisecond)->Iterations(20)->UseRealTime();

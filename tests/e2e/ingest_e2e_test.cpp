@@ -3,7 +3,6 @@
 // naming the file and the problem, a "failed" record) while a good log given in the same
 // invocation still succeeds.
 #include <gtest/gtest.h>
-
 #include <nlohmann/json.hpp>
 
 #include <fstream>
@@ -22,11 +21,15 @@ using testing::kSampleLogId;
 
 constexpr const char* kBadId = "broken-log";
 
-std::string quoted(const fs::path& p) { return testing::shell_quote(p); }
+std::string quoted(const fs::path& p) {
+  return testing::shell_quote(p);
+}
 
-testing::CommandResult run_ingest(const fs::path& out, const std::vector<fs::path>& logs, const std::string& extra = "") {
+testing::CommandResult run_ingest(const fs::path& out, const std::vector<fs::path>& logs,
+                                  const std::string& extra = "") {
   std::string command = quoted(fs::path(TBV_BIN_DIR) / "tbv-ingest") + " --config " +
-                        quoted(testing::source_dir() / "configs" / "test.yaml") + " --out " + quoted(out) + " " + extra + " --";  // "--": --set takes several values
+                        quoted(testing::source_dir() / "configs" / "test.yaml") + " --out " + quoted(out) +
+                        " " + extra + " --";  // "--": --set takes several values
   for (const auto& log : logs) {
     command += ' ';
     command += quoted(log);
@@ -66,9 +69,9 @@ void replace_first(const fs::path& file, const std::string& from, const std::str
 
 // Runs tbv-ingest on the broken copy and the untouched sample log together, and checks that
 // only the broken one fails, with one error line naming `file_part` and `problem_part`.
-void expect_only_broken_log_fails(const fs::path& data, const testing::ScratchDir& scratch, const std::string& file_part,
-                                  const std::string& problem_part, const std::string& extra = "",
-                                  const fs::path& good_log = {}) {
+void expect_only_broken_log_fails(const fs::path& data, const testing::ScratchDir& scratch,
+                                  const std::string& file_part, const std::string& problem_part,
+                                  const std::string& extra = "", const fs::path& good_log = {}) {
   const fs::path out = scratch / "out";
   const fs::path good = good_log.empty() ? data / "av2_sensor" / kSampleLogId : good_log;
   const std::string good_id = good.filename().string();
@@ -203,7 +206,8 @@ bool corrupt_first_compressed_lz4_block(const fs::path& file) {
     const std::size_t block = pos + 7;  // magic, FLG, BD, header checksum (no content size here)
     if (block + 4 > bytes.size()) break;
     std::uint32_t size = 0;
-    for (int i = 3; i >= 0; --i) size = (size << 8) | static_cast<unsigned char>(bytes[block + static_cast<std::size_t>(i)]);
+    for (int i = 3; i >= 0; --i)
+      size = (size << 8) | static_cast<unsigned char>(bytes[block + static_cast<std::size_t>(i)]);
     const bool stored = (size & 0x80000000u) != 0;
     if (stored || size < 32 || block + 4 + size > bytes.size()) continue;
     for (std::size_t i = 0; i < 24; ++i) bytes[block + 4 + i] = '\xff';
@@ -235,17 +239,19 @@ void rewrite_poses(const fs::path& file, Edit&& edit) {
   feather::Table out;
   const auto ts = in.values<std::int64_t>("timestamp_ns");
   out.add_column(feather::Column::int64s("timestamp_ns", ts));
-  for (std::size_t i = 0; i < names.size(); ++i) out.add_column(feather::Column::float64s(names[i], columns[i]));
+  for (std::size_t i = 0; i < names.size(); ++i)
+    out.add_column(feather::Column::float64s(names[i], columns[i]));
   feather::write_file(out, file);
 }
 
 TEST(IngestE2E, MissingColumn) {
   TBV_REQUIRE_SAMPLE_DATA(data);
   testing::ScratchDir scratch;
-  rewrite_poses(copy_sample(data, scratch.path()) / "city_SE3_egovehicle.feather", [](auto& names, auto& columns) {
-    names.erase(names.begin() + 4);  // tx_m
-    columns.erase(columns.begin() + 4);
-  });
+  rewrite_poses(copy_sample(data, scratch.path()) / "city_SE3_egovehicle.feather",
+                [](auto& names, auto& columns) {
+                  names.erase(names.begin() + 4);  // tx_m
+                  columns.erase(columns.begin() + 4);
+                });
   expect_only_broken_log_fails(data, scratch, "city_SE3_egovehicle.feather", "tx_m");
 }
 
@@ -263,7 +269,8 @@ TEST(IngestE2E, ZeroNormQuaternion) {
   rewrite_poses(copy_sample(data, scratch.path()) / "city_SE3_egovehicle.feather", [](auto&, auto& columns) {
     for (int q = 0; q < 4; ++q) columns[static_cast<std::size_t>(q)][7] = 0.0;
   });
-  expect_only_broken_log_fails(data, scratch, "city_SE3_egovehicle.feather", "row 7: quaternion (0, 0, 0, 0) has zero norm");
+  expect_only_broken_log_fails(data, scratch, "city_SE3_egovehicle.feather",
+                               "row 7: quaternion (0, 0, 0, 0) has zero norm");
 }
 
 TEST(IngestE2E, MissingCameraFolderWhenImagesAreRequired) {
@@ -273,8 +280,8 @@ TEST(IngestE2E, MissingCameraFolderWhenImagesAreRequired) {
   for (const char* camera : {"ring_rear_left", "ring_front_left", "ring_front_center", "ring_front_right",
                              "ring_side_right", "ring_rear_right"})  // no ring_side_left
     write_file_atomic(log / "sensors/cameras" / camera / "315966265259836000.jpg", "not decoded by ingest");
-  expect_only_broken_log_fails(data, scratch, "sensors/cameras/ring_side_left", "required camera folder is missing",
-                               "--set ingest.require_camera_images=true",
+  expect_only_broken_log_fails(data, scratch, "sensors/cameras/ring_side_left",
+                               "required camera folder is missing", "--set ingest.require_camera_images=true",
                                sample_with_images(data, scratch.path(), "with-images"));
 }
 
@@ -331,8 +338,9 @@ TEST(IngestE2E, LogIdsThatCouldEscapeTheOutputRootAreRefused) {
   copy_sample(data, scratch.path(), ".hidden");
   fs::create_directories(scratch / "logs" / "sub");
   const fs::path out = scratch / "nest" / "out";
-  const auto result = run_ingest(out, {scratch / "logs" / ".hidden", scratch / "logs" / "sub" / "..",
-                                       scratch / "logs" / "sub" / ".." / "..", data / "av2_sensor" / kSampleLogId});
+  const auto result =
+      run_ingest(out, {scratch / "logs" / ".hidden", scratch / "logs" / "sub" / "..",
+                       scratch / "logs" / "sub" / ".." / "..", data / "av2_sensor" / kSampleLogId});
   EXPECT_EQ(result.exit_code, 1) << result.output;
   EXPECT_EQ(error_lines(result.output).size(), 3u) << result.output;
   // Nothing but the good log's folder appears, inside the output root or beside it.
@@ -340,7 +348,8 @@ TEST(IngestE2E, LogIdsThatCouldEscapeTheOutputRootAreRefused) {
   for (const auto& e : fs::directory_iterator(out)) in_out.push_back(e.path().filename().string());
   EXPECT_EQ(in_out, std::vector<std::string>{kSampleLogId});
   std::vector<std::string> beside;
-  for (const auto& e : fs::directory_iterator(scratch / "nest")) beside.push_back(e.path().filename().string());
+  for (const auto& e : fs::directory_iterator(scratch / "nest"))
+    beside.push_back(e.path().filename().string());
   EXPECT_EQ(beside, std::vector<std::string>{"out"});
   EXPECT_FALSE(fs::exists(scratch / "ingest"));
   EXPECT_FALSE(fs::exists(scratch / "logs" / "ingest"));

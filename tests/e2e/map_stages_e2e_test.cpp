@@ -2,7 +2,6 @@
 // (after tbv-ingest with configs/test.yaml), their records, rasters, sidecars and yields, and
 // byte-identical outputs across runs with different thread counts.
 #include <gtest/gtest.h>
-
 #include <nlohmann/json.hpp>
 
 #include <array>
@@ -19,17 +18,19 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 using testing::kSampleLogId;
 
-constexpr std::array<const char*, 6> kChanges = {"delete_crosswalk",          "insert_crosswalk",
-                                                 "change_lane_marking_color", "delete_lane_marking",
-                                                 "add_bike_lane",             "change_lane_boundary_dash_solid"};
+constexpr std::array<const char*, 6> kChanges = {
+    "delete_crosswalk",    "insert_crosswalk", "change_lane_marking_color",
+    "delete_lane_marking", "add_bike_lane",    "change_lane_boundary_dash_solid"};
 
-std::string quoted(const fs::path& p) { return testing::shell_quote(p); }
+std::string quoted(const fs::path& p) {
+  return testing::shell_quote(p);
+}
 
 testing::CommandResult run_stage(const std::string& stage, const fs::path& out, const fs::path& log,
                                  const std::string& extra = "") {
   const std::string command = quoted(fs::path(TBV_BIN_DIR) / ("tbv-" + stage)) + " --config " +
-                              quoted(testing::source_dir() / "configs" / "test.yaml") + " --out " + quoted(out) +
-                              " " + extra + " " + quoted(log);
+                              quoted(testing::source_dir() / "configs" / "test.yaml") + " --out " +
+                              quoted(out) + " " + extra + " " + quoted(log);
   return testing::run_command(command);
 }
 
@@ -103,7 +104,8 @@ TEST(MapStagesE2E, RasterizeAndPerturbTheSampleLog) {
       EXPECT_EQ(sidecar.at("timestamp_ns").get<std::int64_t>(), ts);
       EXPECT_EQ(sidecar.at("change_type"), change);
       EXPECT_EQ(sidecar.at("seed").get<std::string>().size(), 16u);
-      for (const char* key : {"class_index", "attempts", "ego_xy", "entities", "parameters", "old", "new", "change_box"})
+      for (const char* key :
+           {"class_index", "attempts", "ego_xy", "entities", "parameters", "old", "new", "change_box"})
         EXPECT_TRUE(sidecar.contains(key)) << key;
       const bool ok = sidecar.at("status") == "ok";
       if (ok) {
@@ -145,7 +147,8 @@ TEST(MapStagesE2E, OutputsAreByteIdenticalAcrossRunsAndThreadCounts) {
     const auto b = stage_files(scratch / "b" / kSampleLogId / stage);
     EXPECT_GT(a.size(), 1u) << stage;
     ASSERT_EQ(a.size(), b.size()) << stage;
-    for (const auto& [name, bytes] : a) EXPECT_TRUE(b.count(name) && b.at(name) == bytes) << stage << "/" << name;
+    for (const auto& [name, bytes] : a)
+      EXPECT_TRUE(b.count(name) && b.at(name) == bytes) << stage << "/" << name;
   }
 }
 
@@ -155,7 +158,8 @@ TEST(MapStagesE2E, AnnotationsWithoutThisLogWriteNoLabels) {
   const fs::path log = data / "av2_sensor" / kSampleLogId;
   const fs::path annotations = data / "tbv_annotations" / "tbv_val_split_annotations.json";
   ASSERT_EQ(run_stage("ingest", scratch / "out", log).exit_code, 0);
-  const auto result = run_stage("rasterize", scratch / "out", log, "--set labels.annotations=" + quoted(annotations));
+  const auto result =
+      run_stage("rasterize", scratch / "out", log, "--set labels.annotations=" + quoted(annotations));
   ASSERT_EQ(result.exit_code, 0) << result.output;
   const fs::path dir = scratch / "out" / kSampleLogId / "rasterize";
   // The AV2 sample log is not a TbV val log: no labels, but the annotation file is an input.
@@ -184,7 +188,8 @@ TEST(MapStagesE2E, AnnotatedLogGetsFrameLabels) {
                                             {"polygon", polygon}}}}}});
   const fs::path file = scratch / "annotations.json";
   write_file_atomic(file, annotations.dump());
-  const auto result = run_stage("rasterize", scratch / "out", log, "--set labels.annotations=" + quoted(file));
+  const auto result =
+      run_stage("rasterize", scratch / "out", log, "--set labels.annotations=" + quoted(file));
   ASSERT_EQ(result.exit_code, 0) << result.output;
   const json labels = json::parse(read_file(scratch / "out" / kSampleLogId / "rasterize" / "labels.json"));
   EXPECT_EQ(labels.at("log_id"), kSampleLogId);

@@ -34,11 +34,12 @@ inline RealEgoScene load_real_ego_scene(const std::filesystem::path& data_dir) {
   s.map = VectorMap::load_file(log / "map" / ("log_map_archive_" + id + "____PIT_city_47896.json"));
   s.ground = GroundRaster::load(log / "map" / (id + "_ground_height_surface____PIT.npy"),
                                 log / "map" / (id + "___img_Sim2_city.json"));
-  const Calibration calibration =
-      read_calibration(log / "calibration/egovehicle_SE3_sensor.feather", log / "calibration/intrinsics.feather");
+  const Calibration calibration = read_calibration(log / "calibration/egovehicle_SE3_sensor.feather",
+                                                   log / "calibration/intrinsics.feather");
   s.camera = calibration.find_camera("ring_front_center")->camera();
   s.city_SE3_ego = read_pose_table(log / "city_SE3_egovehicle.feather").at(kRealEgoSweepTs, 0).pose;
-  const LidarSweep sweep = read_lidar_sweep(log / "sensors/lidar" / (std::to_string(kRealEgoSweepTs) + ".feather"));
+  const LidarSweep sweep =
+      read_lidar_sweep(log / "sensors/lidar" / (std::to_string(kRealEgoSweepTs) + ".feather"));
   s.points.reserve(sweep.size());
   for (std::size_t i = 0; i < sweep.size(); ++i) s.points.emplace_back(sweep.x[i], sweep.y[i], sweep.z[i]);
   s.depth = DepthMap::from_sweep(s.points, SE3(), s.camera);

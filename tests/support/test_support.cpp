@@ -1,5 +1,6 @@
 #include "test_support.h"
 
+#include <sys/wait.h>
 #include <unistd.h>
 
 #include <array>
@@ -7,16 +8,21 @@
 #include <cstdio>
 #include <cstdlib>
 #include <sstream>
-#include <sys/wait.h>
 
 #include "core/stage_runner.h"
 
 namespace tbv::testing {
 
-std::optional<fs::path> sample_data() { return find_sample_data(TBV_DEFAULT_SAMPLE_DATA); }
+std::optional<fs::path> sample_data() {
+  return find_sample_data(TBV_DEFAULT_SAMPLE_DATA);
+}
 
-fs::path source_dir() { return TBV_SOURCE_DIR; }
-fs::path binary_dir() { return TBV_BINARY_DIR; }
+fs::path source_dir() {
+  return TBV_SOURCE_DIR;
+}
+fs::path binary_dir() {
+  return TBV_BINARY_DIR;
+}
 
 ScratchDir::ScratchDir() {
   static std::atomic<int> counter{0};
@@ -41,8 +47,10 @@ std::string shell_quote(const fs::path& path) {
   // Appended piece by piece: g++ 12 at -O3 warns falsely (-Wrestrict) on "'" + string + "'".
   std::string quoted = "'";
   for (char c : path.string()) {
-    if (c == '\'') quoted += "'\\''";
-    else quoted += c;
+    if (c == '\'')
+      quoted += "'\\''";
+    else
+      quoted += c;
   }
   quoted += '\'';
   return quoted;

@@ -59,7 +59,7 @@ int run_stage(Stage& stage, std::vector<std::string> args);
 }  // namespace tbv
 
 /// Skips the current test (with a message) when the shared sample data is absent.
-#define TBV_REQUIRE_SAMPLE_DATA(var)                                                   \
-  const auto var##_opt = ::tbv::testing::sample_data();                                \
+#define TBV_REQUIRE_SAMPLE_DATA(var)                                                    \
+  const auto var##_opt = ::tbv::testing::sample_data();                                 \
   if (!var##_opt) GTEST_SKIP() << "shared sample data not found (set TBV_SAMPLE_DATA)"; \
   const std::filesystem::path var = *var##_opt

@@ -45,7 +45,7 @@ TEST(StageRunner, WritesOutputsAndRecordPerLog) {
   const std::string config = (testing::source_dir() / "configs/default.yaml").string();
   CopyStage stage;
   const int code = testing::run_stage(stage, {"--config", config, "--out", (dir / "out").string(), "-q",
-                               (dir / "logs/good").string(), (dir / "logs/bad").string()});
+                                              (dir / "logs/good").string(), (dir / "logs/bad").string()});
   EXPECT_EQ(code, 1);  // one log failed
 
   const auto good = read_record(dir / "out/good/copy");
@@ -76,13 +76,17 @@ TEST(StageRunner, RerunReplacesOutputsAndIsByteIdentical) {
   write_file_atomic(dir / "logs/a/input.txt", "v1");
   const std::string config = (testing::source_dir() / "configs/default.yaml").string();
   CopyStage stage;
-  ASSERT_EQ(testing::run_stage(stage, {"--config", config, "--out", (dir / "out").string(), "-q", (dir / "logs/a").string()}), 0);
+  ASSERT_EQ(testing::run_stage(stage, {"--config", config, "--out", (dir / "out").string(), "-q",
+                                       (dir / "logs/a").string()}),
+            0);
   const std::string first = read_file(dir / "out/a/copy/record.json");
-  ASSERT_EQ(testing::run_stage(stage, {"--config", config, "--out", (dir / "out").string(), "-q", (dir / "logs/a").string()}), 0);
+  ASSERT_EQ(testing::run_stage(stage, {"--config", config, "--out", (dir / "out").string(), "-q",
+                                       (dir / "logs/a").string()}),
+            0);
   EXPECT_EQ(read_file(dir / "out/a/copy/record.json"), first);
   // A config change in a section the stage reads changes the record's config hash.
-  ASSERT_EQ(testing::run_stage(stage, {"--config", config, "--set", "ingest.frame_spacing_m=4", "--out", (dir / "out").string(),
-                        "-q", (dir / "logs/a").string()}),
+  ASSERT_EQ(testing::run_stage(stage, {"--config", config, "--set", "ingest.frame_spacing_m=4", "--out",
+                                       (dir / "out").string(), "-q", (dir / "logs/a").string()}),
             0);
   EXPECT_NE(read_file(dir / "out/a/copy/record.json"), first);
 }
@@ -92,13 +96,19 @@ TEST(StageRunner, UpstreamMustHaveSucceeded) {
   write_file_atomic(dir / "logs/a/input.txt", "v1");
   const std::string config = (testing::source_dir() / "configs/default.yaml").string();
   DownstreamStage down;
-  EXPECT_EQ(testing::run_stage(down, {"--config", config, "--out", (dir / "out").string(), "-q", (dir / "logs/a").string()}), 1);
+  EXPECT_EQ(testing::run_stage(
+                down, {"--config", config, "--out", (dir / "out").string(), "-q", (dir / "logs/a").string()}),
+            1);
   const auto record = read_record(dir / "out/a/down");
   ASSERT_TRUE(record);
   EXPECT_NE(record->error.find("stage 'copy' has not run"), std::string::npos);
   CopyStage copy;
-  ASSERT_EQ(testing::run_stage(copy, {"--config", config, "--out", (dir / "out").string(), "-q", (dir / "logs/a").string()}), 0);
-  ASSERT_EQ(testing::run_stage(down, {"--config", config, "--out", (dir / "out").string(), "-q", (dir / "logs/a").string()}), 0);
+  ASSERT_EQ(testing::run_stage(
+                copy, {"--config", config, "--out", (dir / "out").string(), "-q", (dir / "logs/a").string()}),
+            0);
+  ASSERT_EQ(testing::run_stage(
+                down, {"--config", config, "--out", (dir / "out").string(), "-q", (dir / "logs/a").string()}),
+            0);
   const auto ok = read_record(dir / "out/a/down");
   ASSERT_TRUE(ok && ok->ok());
   ASSERT_EQ(ok->inputs.size(), 1u);
@@ -110,7 +120,9 @@ TEST(StageRunner, InvalidLogIdNeverWritesOutsideTheOutputRoot) {
   write_file_atomic(dir / "logs/x y/input.txt", "v1");
   const std::string config = (testing::source_dir() / "configs/default.yaml").string();
   CopyStage stage;
-  EXPECT_EQ(testing::run_stage(stage, {"--config", config, "--out", (dir / "out").string(), "-q", (dir / "logs/x y").string()}), 1);
+  EXPECT_EQ(testing::run_stage(stage, {"--config", config, "--out", (dir / "out").string(), "-q",
+                                       (dir / "logs/x y").string()}),
+            1);
   EXPECT_FALSE(fs::exists(dir / "out"));
 }
 

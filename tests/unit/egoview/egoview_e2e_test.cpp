@@ -1,9 +1,8 @@
 // End to end on a simulated log: tbv-simulate -> tbv-ingest -> tbv-egoview. Skips when the
 // executables are not built in this build tree (the egoview tests do not depend on them).
 #include <gtest/gtest.h>
-#include <spdlog/spdlog.h>
-
 #include <opencv2/core.hpp>
+#include <spdlog/spdlog.h>
 
 #include <algorithm>
 #include <cstdlib>
@@ -22,7 +21,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-double luminance(const cv::Vec3b& rgb) { return 0.299 * rgb[0] + 0.587 * rgb[1] + 0.114 * rgb[2]; }
+double luminance(const cv::Vec3b& rgb) {
+  return 0.299 * rgb[0] + 0.587 * rgb[1] + 0.114 * rgb[2];
+}
 
 /// The simulator's paint (configs/sim.yaml texture:): lines 0.15 m, doubles 0.12 m at +-0.15 m,
 /// dashes 3 m on / 9 m off without our whole-piece stretch, so only solid lines are compared.
@@ -47,19 +48,21 @@ TEST(EgoViewE2E, SimulatedLogMarkingsLandOnPaintAndOutputsAreDeterministic) {
   EgoViewOptions options;
   options.double_line_offset_m = 0.15;
   options.line_width_m = 0.12;
-  const auto sim = testing::run_command(fmt::format("{} --out {} --duration 2 --threads 2 2>/dev/null",
-                                                    (bin / "tbv-simulate").string(), (dir / "logs").string()));
+  const auto sim =
+      testing::run_command(fmt::format("{} --out {} --duration 2 --threads 2 2>/dev/null",
+                                       (bin / "tbv-simulate").string(), (dir / "logs").string()));
   ASSERT_EQ(sim.exit_code, 0) << sim.output;
   const std::string log_id = testing::last_line(sim.output);
   const fs::path log_dir = dir / "logs" / log_id;
   for (const char* threads : {"1", "2"}) {
     const fs::path out = dir / (std::string("out") + threads);
-    const auto ingest = testing::run_command(fmt::format("{} --config {} --out {} {} 2>&1", (bin / "tbv-ingest").string(),
-                                                         config, out.string(), log_dir.string()));
+    const auto ingest =
+        testing::run_command(fmt::format("{} --config {} --out {} {} 2>&1", (bin / "tbv-ingest").string(),
+                                         config, out.string(), log_dir.string()));
     ASSERT_EQ(ingest.exit_code, 0) << ingest.output;
     const auto ego = testing::run_command(fmt::format("{} --config {} --out {} --threads {} {} 2>&1",
-                                                      (bin / "tbv-egoview").string(), config, out.string(), threads,
-                                                      log_dir.string()));
+                                                      (bin / "tbv-egoview").string(), config, out.string(),
+                                                      threads, log_dir.string()));
     ASSERT_EQ(ego.exit_code, 0) << ego.output;
     std::istringstream lines(ego.output);
     for (std::string line; std::getline(lines, line);)
@@ -92,18 +95,21 @@ TEST(EgoViewE2E, SimulatedLogMarkingsLandOnPaintAndOutputsAreDeterministic) {
     const EgoFrameInputs in = load_ego_frame(shard, frame, camera, log_dir);
     // Lane markings only: the same map without crosswalks (whose stripe phase is not the
     // simulator's), counted where the stage's positive shows the same paint colour.
-    LocalMap lines = LocalMap::build(vector_map, in.city_SE3_ego_image.translation().head<2>(), local_options);
+    LocalMap lines =
+        LocalMap::build(vector_map, in.city_SE3_ego_image.translation().head<2>(), local_options);
     lines.crossings.clear();
     for (LocalLane& lane : lines.lanes) {
       lane.render_left = lane.render_left && is_solid(lane.lane.left_mark);
       lane.render_right = lane.render_right && is_solid(lane.lane.right_mark);
     }
-    const cv::Mat lines_only = EgoViewRenderer(options).render(lines, {camera, in.city_SE3_ego_image, &ground, &in.depth});
+    const cv::Mat lines_only =
+        EgoViewRenderer(options).render(lines, {camera, in.city_SE3_ego_image, &ground, &in.depth});
     // The road's brightness: the median luminance under the lane polygons.
     std::vector<double> road;
     for (int r = 0; r < map.rows; r += 4)
       for (int c = 0; c < map.cols; c += 4)
-        if (map.at<cv::Vec3b>(r, c) == cv::Vec3b(168, 168, 168)) road.push_back(luminance(sensor.at<cv::Vec3b>(r, c)));
+        if (map.at<cv::Vec3b>(r, c) == cv::Vec3b(168, 168, 168))
+          road.push_back(luminance(sensor.at<cv::Vec3b>(r, c)));
     ASSERT_FALSE(road.empty());
     std::nth_element(road.begin(), road.begin() + road.size() / 2, road.end());
     const double threshold = 0.5 * (road[road.size() / 2] + 200.0);
@@ -128,7 +134,8 @@ TEST(EgoViewE2E, SimulatedLogMarkingsLandOnPaintAndOutputsAreDeterministic) {
   ASSERT_GT(frames, 0);
   ASSERT_GT(marking, 1000);
   const double fraction = static_cast<double>(on_paint) / static_cast<double>(marking);
-  spdlog::info("{} marking pixels within 30 m over {} frames, {:.1f}% on paint", marking, frames, 100.0 * fraction);
+  spdlog::info("{} marking pixels within 30 m over {} frames, {:.1f}% on paint", marking, frames,
+               100.0 * fraction);
   EXPECT_GT(fraction, 0.9);
 }
 
@@ -138,13 +145,15 @@ TEST(EgoViewE2E, LabelsUnderBothVisibilityRules) {
     if (!fs::exists(bin / exe)) GTEST_SKIP() << exe << " is not built in " << bin;
   testing::ScratchDir dir;
   const std::string config = (testing::source_dir() / "configs/test.yaml").string();
-  const auto sim = testing::run_command(fmt::format("{} --out {} --duration 1 --threads 2 2>/dev/null",
-                                                    (bin / "tbv-simulate").string(), (dir / "logs").string()));
+  const auto sim =
+      testing::run_command(fmt::format("{} --out {} --duration 1 --threads 2 2>/dev/null",
+                                       (bin / "tbv-simulate").string(), (dir / "logs").string()));
   ASSERT_EQ(sim.exit_code, 0) << sim.output;
   const std::string log_id = testing::last_line(sim.output);
   const fs::path log_dir = dir / "logs" / log_id, out = dir / "out";
-  const auto ingest = testing::run_command(
-      fmt::format("{} --config {} --out {} {} 2>&1", (bin / "tbv-ingest").string(), config, out.string(), log_dir.string()));
+  const auto ingest =
+      testing::run_command(fmt::format("{} --config {} --out {} {} 2>&1", (bin / "tbv-ingest").string(),
+                                       config, out.string(), log_dir.string()));
   ASSERT_EQ(ingest.exit_code, 0) << ingest.output;
   const IngestShard shard = load_ingest_shard(out / log_id / "ingest");
   ASSERT_FALSE(shard.frames.empty());
@@ -156,23 +165,27 @@ TEST(EgoViewE2E, LabelsUnderBothVisibilityRules) {
   const Eigen::Vector2d forward = first.city_SE3_ego_image.rotation().col(0).head<2>().normalized();
   auto square = [](const Eigen::Vector2d& c) {
     nlohmann::json ring = nlohmann::json::array();
-    for (const auto& d : {Eigen::Vector2d(-1, -1), Eigen::Vector2d(1, -1), Eigen::Vector2d(1, 1), Eigen::Vector2d(-1, 1)})
+    for (const auto& d :
+         {Eigen::Vector2d(-1, -1), Eigen::Vector2d(1, -1), Eigen::Vector2d(1, 1), Eigen::Vector2d(-1, 1)})
       ring.push_back({c.x() + d.x(), c.y() + d.y()});
     return ring;
   };
   const Eigen::Vector2d ahead = ego + 10.0 * forward, behind = ego - 10.0 * forward;
-  const nlohmann::json annotations = nlohmann::json::array(
-      {{{"log_id", log_id},
-        {"events",
-         {{{"supercategory", "crosswalk_change"}, {"change_type", "insert_crosswalk"}, {"polygon", square(ahead)},
-           {"City Coords", {ahead.x(), ahead.y()}}},
-          {{"supercategory", "crosswalk_change"}, {"change_type", "delete_crosswalk"}, {"polygon", square(behind)},
-           {"City Coords", {behind.x(), behind.y()}}}}}}});
+  const nlohmann::json annotations =
+      nlohmann::json::array({{{"log_id", log_id},
+                              {"events",
+                               {{{"supercategory", "crosswalk_change"},
+                                 {"change_type", "insert_crosswalk"},
+                                 {"polygon", square(ahead)},
+                                 {"City Coords", {ahead.x(), ahead.y()}}},
+                                {{"supercategory", "crosswalk_change"},
+                                 {"change_type", "delete_crosswalk"},
+                                 {"polygon", square(behind)},
+                                 {"City Coords", {behind.x(), behind.y()}}}}}}});
   write_file_atomic(dir / "annotations.json", annotations.dump());
-  const auto ego_run = testing::run_command(fmt::format("{} --config {} --set labels.annotations={} --out {} {} 2>&1",
-                                                        (bin / "tbv-egoview").string(), config,
-                                                        (dir / "annotations.json").string(), out.string(),
-                                                        log_dir.string()));
+  const auto ego_run = testing::run_command(fmt::format(
+      "{} --config {} --set labels.annotations={} --out {} {} 2>&1", (bin / "tbv-egoview").string(), config,
+      (dir / "annotations.json").string(), out.string(), log_dir.string()));
   ASSERT_EQ(ego_run.exit_code, 0) << ego_run.output;
   const auto labels = nlohmann::json::parse(read_file(out / log_id / "egoview" / "labels.json"));
   ASSERT_EQ(labels.at("format"), "tbvgen.egoview_labels/1");
@@ -183,7 +196,8 @@ TEST(EgoViewE2E, LabelsUnderBothVisibilityRules) {
     EXPECT_TRUE(events.at(0).at("visible").get<bool>()) << rule;
     EXPECT_FALSE(events.at(1).at("visible").get<bool>()) << rule;
     EXPECT_FALSE(frame.at(rule).at("is_match_paper").get<bool>()) << rule;
-    EXPECT_EQ(frame.at(rule).at("class_name_paper"), "delete_crosswalk") << rule;  // world insert = map delete
+    EXPECT_EQ(frame.at(rule).at("class_name_paper"), "delete_crosswalk")
+        << rule;  // world insert = map delete
   }
 }
 

@@ -28,8 +28,8 @@ PinholeCamera forward_camera(int width, int height, double f) {
 }
 
 /// A lane between y = left_y and y = right_y from x0 to x1 (travel along +x).
-LocalLane straight_lane(std::int64_t id, double x0, double x1, double left_y, double right_y, LaneMarkType left,
-                        LaneMarkType right) {
+LocalLane straight_lane(std::int64_t id, double x0, double x1, double left_y, double right_y,
+                        LaneMarkType left, LaneMarkType right) {
   LocalLane l;
   l.lane.id = id;
   l.lane.left_boundary = {{x0, left_y, 0.0}, {x1, left_y, 0.0}};
@@ -106,7 +106,8 @@ TEST(TriangleRaster, NearPlaneClipKeepsOnlyTheFrontPart) {
   const auto poly = clip_to_near_plane(t, 0.5);
   ASSERT_EQ(poly.size(), 4u);
   for (const auto& p : poly) EXPECT_GE(p.z(), 0.5);
-  EXPECT_EQ(clip_to_near_plane({Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(1, 0, -1), Eigen::Vector3d(0, 1, -1)}, 0.5)
+  EXPECT_EQ(clip_to_near_plane(
+                {Eigen::Vector3d(0, 0, -1), Eigen::Vector3d(1, 0, -1), Eigen::Vector3d(0, 1, -1)}, 0.5)
                 .size(),
             0u);
 }
@@ -178,7 +179,8 @@ TEST(EgoViewRenderer, DepthTestHidesTheGroundBehindAWall) {
   LocalMap local;
   local.drivable_areas.push_back(square_area(50.0));
   const cv::Mat image = EgoViewRenderer().render(local, {camera, SE3(), nullptr, &depth});
-  // Before the wall (x < 10 m, rows > 180, down to the lowest return at x = 2.05 m, row 296): drawn. Behind it (x = 12..50 m, rows 156..175): hidden.
+  // Before the wall (x < 10 m, rows > 180, down to the lowest return at x = 2.05 m, row 296): drawn. Behind
+  // it (x = 12..50 m, rows 156..175): hidden.
   for (int row = 185; row <= 296; ++row) EXPECT_TRUE(is(image, 200, row, ego_colour::kDrivableArea)) << row;
   for (int row = 157; row < 175; ++row) EXPECT_TRUE(is(image, 200, row, Rgb{0, 0, 0})) << row;
   // Below the lowest return there is no support: not drawn (the reference rule).
@@ -197,7 +199,8 @@ TEST(EgoViewRenderer, LineWidthsShrinkWithDistance) {
   local.reindex();
   const cv::Mat image = EgoViewRenderer().render(local, {camera, SE3(), nullptr, nullptr});
   // v = 300 + 1200 / x: x = 10 m -> row 420, x = 20 m -> row 360. Width = 800 * 0.15 / x.
-  const int at10 = count_in_row(image, 420, ego_colour::kWhite), at20 = count_in_row(image, 360, ego_colour::kWhite);
+  const int at10 = count_in_row(image, 420, ego_colour::kWhite),
+            at20 = count_in_row(image, 360, ego_colour::kWhite);
   EXPECT_NEAR(at10, 12, 1);
   EXPECT_NEAR(at20, 6, 1);
   EXPECT_NEAR(static_cast<double>(at10) / at20, 2.0, 0.35);
@@ -244,7 +247,8 @@ TEST(EgoViewRenderer, OutputIsIdenticalForOneAndTwoThreads) {
   const DepthMap depth = DepthMap::from_sweep(ground_and_wall(), SE3(), camera);
   LocalMap local;
   local.drivable_areas.push_back(square_area(50.0));
-  local.lanes.push_back(straight_lane(1, 0.0, 40.0, 1.5, -1.5, LaneMarkType::DashedWhite, LaneMarkType::SolidYellow));
+  local.lanes.push_back(
+      straight_lane(1, 0.0, 40.0, 1.5, -1.5, LaneMarkType::DashedWhite, LaneMarkType::SolidYellow));
   local.reindex();
   auto render_all = [&](int threads) {
     std::vector<cv::Mat> images(6);

@@ -37,21 +37,26 @@ TEST(RealLogEgoView, OcclusionOnlyRemovesPixelsAndTheRoadIsDrawn) {
   for (int i = 0; i < 3; ++i) {
     const auto start = std::chrono::steady_clock::now();
     occluded = renderer.render(local, {s.camera, s.city_SE3_ego, &s.ground, &s.depth}, &stats);
-    ms = std::min(ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    ms = std::min(
+        ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
   }
   double depth_ms = 1e30;
   for (int i = 0; i < 3; ++i) {
     const auto start = std::chrono::steady_clock::now();
     const DepthMap again = DepthMap::from_sweep(s.points, SE3(), s.camera);
-    depth_ms = std::min(depth_ms, std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
+    depth_ms =
+        std::min(depth_ms,
+                 std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count());
     ASSERT_EQ(again.values().total(), s.depth.values().total());
-    EXPECT_EQ(std::memcmp(again.values().data, s.depth.values().data, again.values().total() * sizeof(float)), 0);
+    EXPECT_EQ(std::memcmp(again.values().data, s.depth.values().data, again.values().total() * sizeof(float)),
+              0);
   }
   const cv::Mat open = renderer.render(local, {s.camera, s.city_SE3_ego, &s.ground, nullptr});
   spdlog::info("real 7fab2350 depth map: {:.1f} ms ({} points in the image, {} supported px)", depth_ms,
                s.depth.projected_points(), s.depth.supported_pixels());
-  spdlog::info("real 7fab2350 ego map: {:.1f} ms, {} triangles, px: area {} lanes {} lines {} crosswalks {}", ms,
-               stats.triangles, stats.drivable_area_px, stats.lane_polygon_px, stats.boundary_px, stats.crosswalk_px);
+  spdlog::info("real 7fab2350 ego map: {:.1f} ms, {} triangles, px: area {} lanes {} lines {} crosswalks {}",
+               ms, stats.triangles, stats.drivable_area_px, stats.lane_polygon_px, stats.boundary_px,
+               stats.crosswalk_px);
   EXPECT_GT(stats.lane_polygon_px, 100000);
   EXPECT_GT(stats.boundary_px, 1000);
   long drawn_occluded = 0, drawn_open = 0, extra = 0, unsupported = 0;

@@ -19,7 +19,9 @@ namespace {
 
 namespace fs = std::filesystem;
 
-fs::path sample_log(const fs::path& data) { return data / "av2_sensor" / tbv::testing::kSampleLogId; }
+fs::path sample_log(const fs::path& data) {
+  return data / "av2_sensor" / tbv::testing::kSampleLogId;
+}
 
 // The message of the tbv::Error thrown by f, or "" when nothing is thrown.
 template <typename F>
@@ -32,7 +34,9 @@ std::string error_of(F&& f) {
   return "";
 }
 
-bool starts_with(const std::string& s, const std::string& prefix) { return s.rfind(prefix, 0) == 0; }
+bool starts_with(const std::string& s, const std::string& prefix) {
+  return s.rfind(prefix, 0) == 0;
+}
 
 std::int32_t load_i32(const std::string& bytes, std::size_t pos) {
   std::int32_t v;
@@ -40,7 +44,9 @@ std::int32_t load_i32(const std::string& bytes, std::size_t pos) {
   return v;
 }
 
-void store_i32(std::string& bytes, std::size_t pos, std::int32_t v) { std::memcpy(bytes.data() + pos, &v, 4); }
+void store_i32(std::string& bytes, std::size_t pos, std::int32_t v) {
+  std::memcpy(bytes.data() + pos, &v, 4);
+}
 
 void expect_same_table(const Table& a, const Table& b) {
   ASSERT_EQ(a.num_rows(), b.num_rows());
@@ -106,7 +112,7 @@ TEST(FeatherSample, IntrinsicsRowZeroMatchesKnownValues) {
   // height_px comes before width_px in the file.
   std::vector<std::string> names;
   for (const auto& c : t.columns()) names.push_back(c.name());
-  const std::vector<std::string> expected = {"sensor_name", "fx_px", "fy_px", "cx_px", "cy_px",
+  const std::vector<std::string> expected = {"sensor_name", "fx_px", "fy_px", "cx_px",     "cy_px",
                                              "k1",          "k2",    "k3",    "height_px", "width_px"};
   EXPECT_EQ(names, expected);
   // The other eight cameras are landscape.
@@ -120,7 +126,8 @@ TEST(FeatherSample, ExtrinsicsUpLidarMatchesKnownValues) {
   ASSERT_EQ(names.size(), 11u);
   EXPECT_EQ(names[0], "ring_front_center");
   EXPECT_EQ(names[10], "down_lidar");
-  const auto row = static_cast<std::size_t>(std::find(names.begin(), names.end(), "up_lidar") - names.begin());
+  const auto row =
+      static_cast<std::size_t>(std::find(names.begin(), names.end(), "up_lidar") - names.begin());
   ASSERT_EQ(row, 9u);
   EXPECT_EQ(t.values<double>("qw")[row], 0.9999870714742982);
   EXPECT_EQ(t.values<double>("qx")[row], 0.0);
@@ -324,9 +331,12 @@ INSTANTIATE_TEST_SUITE_P(Codecs, FeatherRoundTrip,
                          ::testing::Values(Compression::None, Compression::Lz4Frame, Compression::Zstd),
                          [](const auto& info) {
                            switch (info.param) {
-                             case Compression::None: return std::string("None");
-                             case Compression::Lz4Frame: return std::string("Lz4Frame");
-                             case Compression::Zstd: return std::string("Zstd");
+                             case Compression::None:
+                               return std::string("None");
+                             case Compression::Lz4Frame:
+                               return std::string("Lz4Frame");
+                             case Compression::Zstd:
+                               return std::string("Zstd");
                            }
                            return std::string("Unknown");
                          });
@@ -382,8 +392,10 @@ class FeatherCorruption : public ::testing::Test {
     try {
       const Table t = Table::read_bytes(bytes, where);
       for (const auto& c : t.columns()) {  // touch everything
-        if (c.type() == Type::Utf8) (void)c.strings();
-        else (void)c.to_doubles();
+        if (c.type() == Type::Utf8)
+          (void)c.strings();
+        else
+          (void)c.to_doubles();
       }
     } catch (const tbv::Error& e) {
       EXPECT_EQ(e.where(), where) << e.what();
@@ -422,8 +434,9 @@ TEST_F(FeatherCorruption, BadMagicFails) {
 }
 
 TEST_F(FeatherCorruption, FooterLengthOutOfRangeFails) {
-  for (std::int32_t length : {0, -1, -100000, std::numeric_limits<std::int32_t>::max(),
-                              static_cast<std::int32_t>(bytes_.size()), static_cast<std::int32_t>(bytes_.size() - 17)}) {
+  for (std::int32_t length :
+       {0, -1, -100000, std::numeric_limits<std::int32_t>::max(), static_cast<std::int32_t>(bytes_.size()),
+        static_cast<std::int32_t>(bytes_.size() - 17)}) {
     std::string damaged = bytes_;
     store_i32(damaged, damaged.size() - 10, length);
     EXPECT_NE(read_error(damaged).find("corrupt footer"), std::string::npos) << length;
@@ -513,7 +526,8 @@ TEST_F(FeatherCorruption, UnsupportedTypesAreRejectedByName) {
   for (std::uint8_t tag : {4, 10, 12, 13, 20, 99}) {
     std::string patched = bytes;
     int patched_count = 0;
-    for (std::size_t pos = patched.find("zzcolumn"); pos != std::string::npos; pos = patched.find("zzcolumn", pos + 1)) {
+    for (std::size_t pos = patched.find("zzcolumn"); pos != std::string::npos;
+         pos = patched.find("zzcolumn", pos + 1)) {
       ASSERT_EQ(patched[pos - 7], 2) << "writer layout changed";  // Int
       patched[pos - 7] = static_cast<char>(tag);
       ++patched_count;
@@ -563,8 +577,8 @@ TEST(FeatherFloat16, DecodesSpecialValues) {
   EXPECT_EQ(half_to_float(0x3c00), 1.0f);
   EXPECT_EQ(half_to_float(0xc000), -2.0f);
   EXPECT_EQ(half_to_float(0x7bff), 65504.0f);
-  EXPECT_EQ(half_to_float(0x0400), std::ldexp(1.0f, -14));         // smallest normal
-  EXPECT_EQ(half_to_float(0x0001), std::ldexp(1.0f, -24));         // smallest subnormal
+  EXPECT_EQ(half_to_float(0x0400), std::ldexp(1.0f, -14));            // smallest normal
+  EXPECT_EQ(half_to_float(0x0001), std::ldexp(1.0f, -24));            // smallest subnormal
   EXPECT_EQ(half_to_float(0x03ff), 1023.0f * std::ldexp(1.0f, -24));  // largest subnormal
   EXPECT_EQ(half_to_float(0x7c00), std::numeric_limits<float>::infinity());
   EXPECT_EQ(half_to_float(0xfc00), -std::numeric_limits<float>::infinity());

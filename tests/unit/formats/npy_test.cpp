@@ -116,24 +116,28 @@ TEST(NpyRead, Version2And3HeadersAndOldSixteenByteAlignment) {
 TEST(NpyRead, Float64AndFloat16AndScalarShape) {
   double d[2] = {0.1, -1e300};
   const std::string f8(reinterpret_cast<const char*>(d), sizeof d);
-  const npy::Array a8 = npy::read_bytes(make_npy(1, "{'descr': '<f8', 'fortran_order': False, 'shape': (2,), }\n", f8), "x");
+  const npy::Array a8 =
+      npy::read_bytes(make_npy(1, "{'descr': '<f8', 'fortran_order': False, 'shape': (2,), }\n", f8), "x");
   EXPECT_EQ(a8.stored_dtype, npy::DType::Float64);
   EXPECT_EQ(a8.values[0], 0.1f);
   EXPECT_TRUE(std::isinf(a8.values[1]));
   const std::string f2("\x00\x3c\x00\x7e\x00\xc0", 6);  // 1.0, NaN, -2.0
-  const npy::Array a2 = npy::read_bytes(make_npy(1, "{'descr': '<f2', 'fortran_order': False, 'shape': (3,), }\n", f2), "x");
+  const npy::Array a2 =
+      npy::read_bytes(make_npy(1, "{'descr': '<f2', 'fortran_order': False, 'shape': (3,), }\n", f2), "x");
   EXPECT_EQ(a2.values[0], 1.0f);
   EXPECT_TRUE(std::isnan(a2.values[1]));
   EXPECT_EQ(a2.values[2], -2.0f);
-  const npy::Array scalar =
-      npy::read_bytes(make_npy(1, "{'descr': '<f4', 'fortran_order': False, 'shape': (), }\n", floats_le({7.0f})), "x");
+  const npy::Array scalar = npy::read_bytes(
+      make_npy(1, "{'descr': '<f4', 'fortran_order': False, 'shape': (), }\n", floats_le({7.0f})), "x");
   EXPECT_TRUE(scalar.shape.empty());
   EXPECT_EQ(scalar.values, std::vector<float>{7.0f});
 }
 
 TEST(NpyRead, RejectsBadInputWithClearErrors) {
   const std::string two = floats_le({1.0f, 2.0f});
-  const auto with = [&](const std::string& dict, const std::string& data) { return error_of(make_npy(1, dict + "\n", data)); };
+  const auto with = [&](const std::string& dict, const std::string& data) {
+    return error_of(make_npy(1, dict + "\n", data));
+  };
   EXPECT_EQ(with("{'descr': '>f4', 'fortran_order': False, 'shape': (2,), }", two),
             "t.npy: npy dtype '>f4' is big-endian (only little-endian is supported)");
   EXPECT_EQ(with("{'descr': '<i4', 'fortran_order': False, 'shape': (2,), }", two),
@@ -144,14 +148,19 @@ TEST(NpyRead, RejectsBadInputWithClearErrors) {
             "t.npy: npy data has 8 bytes but shape (3,) of '<f4' needs 3 x 4");
   EXPECT_EQ(with("{'descr': '<f4', 'fortran_order': False, 'shape': (1,), }", two),
             "t.npy: npy data has 8 bytes but shape (1,) of '<f4' needs 1 x 4");
-  EXPECT_NE(with("{'descr': '<f4', 'fortran_order': False, 'shape': (2, -1), }", two).find("bad shape"), std::string::npos);
-  EXPECT_NE(with("{'descr': '<f4', 'fortran_order': False, 'shape': (2.0,), }", two).find("bad shape"), std::string::npos);
+  EXPECT_NE(with("{'descr': '<f4', 'fortran_order': False, 'shape': (2, -1), }", two).find("bad shape"),
+            std::string::npos);
+  EXPECT_NE(with("{'descr': '<f4', 'fortran_order': False, 'shape': (2.0,), }", two).find("bad shape"),
+            std::string::npos);
   EXPECT_NE(with("{'descr': '<f4', 'fortran_order': False}", two).find("lacks"), std::string::npos);
-  EXPECT_NE(with("{'descr': '<f4', 'fortran_order': False, 'shape': (2,), 'extra': 1}", two).find("unexpected key"),
-            std::string::npos);
-  EXPECT_NE(with("{'descr': '<f4', 'fortran_order': False, 'shape': (99999999999, 99999999999, 99999999999), }", two)
-                .find("npy"),
-            std::string::npos);
+  EXPECT_NE(
+      with("{'descr': '<f4', 'fortran_order': False, 'shape': (2,), 'extra': 1}", two).find("unexpected key"),
+      std::string::npos);
+  EXPECT_NE(
+      with("{'descr': '<f4', 'fortran_order': False, 'shape': (99999999999, 99999999999, 99999999999), }",
+           two)
+          .find("npy"),
+      std::string::npos);
   EXPECT_EQ(error_of("not numpy at all"), "t.npy: not an npy file (bad magic)");
   std::string v4 = make_npy(1, "{}", "");
   v4[6] = 4;
@@ -159,7 +168,8 @@ TEST(NpyRead, RejectsBadInputWithClearErrors) {
   std::string long_header = make_npy(1, "{'descr': '<f4'}", "");
   long_header[8] = '\x7f';
   EXPECT_NE(error_of(long_header).find("runs past the end"), std::string::npos);
-  EXPECT_EQ(error_of(std::string("\x93NUMPY\x02\x00\x01", 9)), "t.npy: npy file truncated inside the header length");
+  EXPECT_EQ(error_of(std::string("\x93NUMPY\x02\x00\x01", 9)),
+            "t.npy: npy file truncated inside the header length");
 }
 
 TEST(NpyWrite, NumpyLayoutWithSixtyFourByteAlignment) {
@@ -169,7 +179,8 @@ TEST(NpyWrite, NumpyLayoutWithSixtyFourByteAlignment) {
   for (auto dtype : {npy::DType::Float16, npy::DType::Float32, npy::DType::Float64}) {
     const std::string bytes = npy::write_bytes(array, dtype);
     EXPECT_EQ(bytes.substr(0, 8), std::string("\x93NUMPY\x01\x00", 8));
-    const std::size_t header_len = static_cast<unsigned char>(bytes[8]) | (static_cast<unsigned char>(bytes[9]) << 8);
+    const std::size_t header_len =
+        static_cast<unsigned char>(bytes[8]) | (static_cast<unsigned char>(bytes[9]) << 8);
     EXPECT_EQ((10 + header_len) % 64, 0u);
     EXPECT_EQ(bytes[10 + header_len - 1], '\n');
     const npy::Array back = npy::read_bytes(bytes, "w");

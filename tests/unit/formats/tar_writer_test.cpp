@@ -33,7 +33,8 @@ TEST(TarWriter, LongNamesUsePrefixAndTooLongNamesFail) {
 TEST(TarWriter, PythonTarfileReadsItAndBytesAreDeterministic) {
   testing::ScratchDir dir;
   const std::string long_name =
-      "VvgE5LfOzIahbS266MFW7tP2al00LhQn__Autumn_2020/315966265259836000__change_lane_boundary_dash_solid.json";
+      "VvgE5LfOzIahbS266MFW7tP2al00LhQn__Autumn_2020/"
+      "315966265259836000__change_lane_boundary_dash_solid.json";
   auto write = [&](const fs::path& path) {
     TarWriter tar(path);
     tar.add("k1.json", "{\"a\": 1}");
@@ -52,11 +53,13 @@ TEST(TarWriter, PythonTarfileReadsItAndBytesAreDeterministic) {
       "for m in t.getmembers(): print(m.name, m.size, m.mtime, m.uid, m.gid, oct(m.mode))\n"
       "print(t.extractfile('k1.json').read().decode())\n";
   write_file_atomic(dir / "read.py", script);
-  const auto result = testing::run_command("python3 " + (dir / "read.py").string() + " " + (dir / "a.tar").string());
+  const auto result =
+      testing::run_command("python3 " + (dir / "read.py").string() + " " + (dir / "a.tar").string());
   ASSERT_EQ(result.exit_code, 0) << result.output;
-  EXPECT_EQ(result.output, "k1.json 8 946684800 0 0 0o644\n"
-                           "k1.map.png 1000 946684800 0 0 0o644\n" +
-                               long_name + " 512 946684800 0 0 0o644\n{\"a\": 1}\n");
+  EXPECT_EQ(result.output,
+            "k1.json 8 946684800 0 0 0o644\n"
+            "k1.map.png 1000 946684800 0 0 0o644\n" +
+                long_name + " 512 946684800 0 0 0o644\n{\"a\": 1}\n");
 }
 
 }  // namespace

@@ -16,8 +16,8 @@ constexpr double kDeg = 180.0 / std::numbers::pi;
 // A camera looking along ego +x rotated by `yaw` about ego z: camera x = right, y = down, z = forward.
 SE3 camera_pose(double yaw, const Eigen::Vector3d& t) {
   Eigen::Matrix3d forward;  // columns: camera axes in ego coordinates for yaw 0
-  forward << 0, 0, 1,  //
-      -1, 0, 0,        //
+  forward << 0, 0, 1,       //
+      -1, 0, 0,             //
       0, -1, 0;
   return SE3(Eigen::AngleAxisd(yaw, Eigen::Vector3d::UnitZ()).toRotationMatrix() * forward, t);
 }
@@ -63,8 +63,8 @@ TEST(PinholeCamera, ValidityExcludesLastColumnAndRowAndPointsBehind) {
   const PinholeCamera cam("c", 100, 50, 80, 80, 49.5, 24.5, SE3());
   EXPECT_TRUE(cam.is_valid({0.0, 0.0, 1.0}));
   EXPECT_TRUE(cam.is_valid({98.999, 48.999, 1.0}));
-  EXPECT_FALSE(cam.is_valid({99.0, 10.0, 1.0}));   // last column excluded (av2 rule)
-  EXPECT_FALSE(cam.is_valid({10.0, 49.0, 1.0}));   // last row excluded
+  EXPECT_FALSE(cam.is_valid({99.0, 10.0, 1.0}));  // last column excluded (av2 rule)
+  EXPECT_FALSE(cam.is_valid({10.0, 49.0, 1.0}));  // last row excluded
   EXPECT_FALSE(cam.is_valid({-0.001, 10.0, 1.0}));
   EXPECT_FALSE(cam.is_valid({10.0, 10.0, -1.0}));  // behind the camera
   EXPECT_FALSE(cam.is_valid({10.0, 10.0, 0.0}));
@@ -87,7 +87,8 @@ TEST(PinholeCamera, YawAndFieldOfView) {
 }
 
 TEST(PinholeCamera, HalfResolutionKeepsPixelCentresConsistent) {
-  const PinholeCamera full("ring_rear_left", 2048, 1550, 1686.0, 1686.0, 1030.3, 770.7, camera_pose(2.67, {0, 0.9, 1.5}));
+  const PinholeCamera full("ring_rear_left", 2048, 1550, 1686.0, 1686.0, 1030.3, 770.7,
+                           camera_pose(2.67, {0, 0.9, 1.5}));
   const PinholeCamera half = full.scaled(0.5);
   EXPECT_EQ(half.width(), 1024);
   EXPECT_EQ(half.height(), 775);

@@ -72,14 +72,16 @@ TEST(SegmentIntersection, CrossingTouchingParallel) {
   const auto touch = segment_intersection(V2(0, 0), V2(1, 0), V2(1, -1), V2(1, 1));
   ASSERT_TRUE(touch.has_value());
   EXPECT_DOUBLE_EQ(touch->t, 1.0);
-  EXPECT_FALSE(segment_intersection(V2(0, 0), V2(1, 0), V2(0, 1), V2(1, 1)).has_value());  // parallel
+  EXPECT_FALSE(segment_intersection(V2(0, 0), V2(1, 0), V2(0, 1), V2(1, 1)).has_value());   // parallel
   EXPECT_FALSE(segment_intersection(V2(0, 0), V2(1, 0), V2(2, -1), V2(2, 1)).has_value());  // misses
   EXPECT_FALSE(segment_intersection(V2(0, 0), V2(2, 0), V2(1, 0), V2(3, 0)).has_value());   // collinear
 }
 
 TEST(IntervalsInside, UnionOfOverlappingAndSeparatePolygons) {
   // Along the x axis: [0,2] and [1,3] overlap -> [0,3]; [5,6] separate; [6,7] touches -> [5,7].
-  const auto band = [](double x0, double x1) { return Polyline2{V2(x0, -1), V2(x1, -1), V2(x1, 1), V2(x0, 1)}; };
+  const auto band = [](double x0, double x1) {
+    return Polyline2{V2(x0, -1), V2(x1, -1), V2(x1, 1), V2(x0, 1)};
+  };
   const std::vector<Polyline2> polygons{band(0, 2), band(1, 3), band(6, 7), band(5, 6)};
   const auto intervals = intervals_inside(polygons, V2(0, 0), V2(1, 0));
   ASSERT_EQ(intervals.size(), 2u);

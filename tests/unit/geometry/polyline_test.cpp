@@ -44,7 +44,7 @@ TEST(ResampleByArcLength, DuplicatePointsAreSteppedOver) {
 
 TEST(ResampleByArcLength, ThreeDimensionalUsesThreeDimensionalLength) {
   const Polyline3 ramp{V3(0, 0, 0), V3(3, 0, 4), V3(3, 0, 14)};  // 5 + 10
-  const Polyline3 out = resample_by_arc_length(ramp, 4);          // every 5 m
+  const Polyline3 out = resample_by_arc_length(ramp, 4);         // every 5 m
   ASSERT_EQ(out.size(), 4u);
   EXPECT_TRUE(out[1].isApprox(V3(3, 0, 4)));
   EXPECT_TRUE(out[2].isApprox(V3(3, 0, 9)));
@@ -102,7 +102,8 @@ TEST(Linf, NearbyTestAgreesWithExplicitSamples) {
     for (double radius : {0.05, 0.3, 1.1, 2.5}) {
       const V2 centre(cx, 0.61 * cx + 3.0);
       bool expected = false;
-      for (const auto& s : resample_by_arc_length(wiggle, 50)) expected = expected || linf_distance(s, centre) < radius;
+      for (const auto& s : resample_by_arc_length(wiggle, 50))
+        expected = expected || linf_distance(s, centre) < radius;
       ASSERT_EQ(any_sample_within_linf(wiggle, centre, radius), expected) << cx << " " << radius;
       ASSERT_EQ(any_sample_within_linf(wiggle3, centre, radius), expected) << cx << " " << radius;
     }

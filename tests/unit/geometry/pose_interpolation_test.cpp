@@ -1,10 +1,11 @@
+#include "geometry/pose_interpolation.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
 
 #include "core/error.h"
-#include "geometry/pose_interpolation.h"
 
 namespace tbv {
 namespace {
@@ -15,7 +16,9 @@ PoseRow yaw_row(std::int64_t t, double yaw, Eigen::Vector3d p) {
   return PoseRow{t, std::cos(yaw / 2), 0.0, 0.0, std::sin(yaw / 2), p.x(), p.y(), p.z()};
 }
 
-double yaw_of(const SE3& pose) { return std::atan2(pose.rotation()(1, 0), pose.rotation()(0, 0)); }
+double yaw_of(const SE3& pose) {
+  return std::atan2(pose.rotation()(1, 0), pose.rotation()(0, 0));
+}
 
 TEST(PoseTable, ExactLookupUsesIntegerEquality) {
   const std::vector<PoseRow> rows = {yaw_row(kT0, 0, {1, 2, 3}), yaw_row(kT0 + 1, 0.1, {4, 5, 6})};
@@ -31,7 +34,8 @@ TEST(PoseTable, ExactLookupUsesIntegerEquality) {
 
 TEST(PoseTable, InterpolatesHalfwayWithSlerpAndLinearTranslation) {
   const double quarter = std::numbers::pi / 2;
-  const std::vector<PoseRow> rows = {yaw_row(kT0, 0.0, {0, 0, 0}), yaw_row(kT0 + 10'000'000, quarter, {2, 4, -6})};
+  const std::vector<PoseRow> rows = {yaw_row(kT0, 0.0, {0, 0, 0}),
+                                     yaw_row(kT0 + 10'000'000, quarter, {2, 4, -6})};
   const PoseTable table = PoseTable::from_rows(rows, "poses.feather");
   const auto mid = table.lookup(kT0 + 5'000'000, 10'000'000);
   ASSERT_TRUE(mid.has_value());
@@ -61,7 +65,7 @@ TEST(PoseTable, NoPoseBeyondMaxGapOrOutsideTheTable) {
   const PoseTable table = PoseTable::from_rows(rows, "city_SE3_egovehicle.feather");
   EXPECT_FALSE(table.lookup(kT0 + 30'000'000, 50'000'000).has_value());
   EXPECT_TRUE(table.lookup(kT0 + 30'000'000, 60'000'000).has_value());  // the gap limit is inclusive
-  EXPECT_FALSE(table.lookup(kT0 - 1, 1'000'000'000).has_value());        // never extrapolates
+  EXPECT_FALSE(table.lookup(kT0 - 1, 1'000'000'000).has_value());       // never extrapolates
   EXPECT_FALSE(table.lookup(kT0 + 60'000'001, 1'000'000'000).has_value());
   try {
     table.at(kT0 + 30'000'000, 50'000'000);

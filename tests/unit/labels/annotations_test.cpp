@@ -1,12 +1,13 @@
 // The annotation reader: hand-made quirks and errors, and the counts of the real val file
 // (tbv-method.md §9.1, data README "tbv_annotations").
+#include "labels/annotations.h"
+
 #include <gtest/gtest.h>
 
 #include <map>
 #include <string>
 
 #include "core/error.h"
-#include "labels/annotations.h"
 #include "test_support.h"
 
 namespace tbv {
@@ -33,7 +34,8 @@ TEST(Annotations, ParsesBothSupercategoriesAndTheQuirks) {
          {"type": "middle", "City Coords": [1, 0], "GPS Coordinates": [1, 2]},
          {"type": "end", "City Coords": [2, 0]}]}]},
     {"comment": "no change", "log_id": "B", "events": [], "google_maps_url": "x"}
-  ])", "ann.json");
+  ])",
+                                              "ann.json");
   ASSERT_EQ(set.logs.size(), 2u);
   EXPECT_TRUE(set.warnings.empty());
   const AnnotatedLog& a = set.logs[0];
@@ -73,16 +75,19 @@ TEST(Annotations, EventsWithoutGeometryAreKeptFlaggedAndWarned) {
   EXPECT_EQ(log.events[2].endpoints.size(), 1u);  // the point without City Coords is dropped
   // One warning per event without geometry, plus one for the dropped point.
   ASSERT_EQ(set.warnings.size(), 4u);
-  EXPECT_EQ(set.warnings[0], "ann.json: entry 0 (log A): event 0: no usable geometry; kept for the log's "
-                             "category but never in range");
-  EXPECT_EQ(set.warnings[2], "ann.json: entry 0 (log A): event 2: change_endpoints[1]: no 'City Coords'; point dropped");
+  EXPECT_EQ(set.warnings[0],
+            "ann.json: entry 0 (log A): event 0: no usable geometry; kept for the log's "
+            "category but never in range");
+  EXPECT_EQ(set.warnings[2],
+            "ann.json: entry 0 (log A): event 2: change_endpoints[1]: no 'City Coords'; point dropped");
   EXPECT_EQ(log_category(log), ChangeCategory::crosswalk_deletion_and_lane_geometry);
 }
 
 TEST(Annotations, StructuralErrorsNameTheFileEntryAndLog) {
   EXPECT_EQ(error_of("[{"), error_of("[{")) << "deterministic";
   EXPECT_NE(error_of("[{").find("ann.json: not valid JSON"), std::string::npos);
-  EXPECT_EQ(error_of(R"({"log_id": "A"})"), "ann.json: the annotations must be a JSON list of {log_id, events} records");
+  EXPECT_EQ(error_of(R"({"log_id": "A"})"),
+            "ann.json: the annotations must be a JSON list of {log_id, events} records");
   EXPECT_EQ(error_of(R"([{"events": []}])"), "ann.json: entry 0: 'log_id' is missing");
   EXPECT_EQ(error_of(R"([{"log_id": 3, "events": []}])"), "ann.json: entry 0: 'log_id' must be a string");
   EXPECT_EQ(error_of(R"([{"log_id": "A"}])"),
@@ -97,8 +102,9 @@ TEST(Annotations, StructuralErrorsNameTheFileEntryAndLog) {
             "change_type": "repaint_crosswalk"}]}])"),
             "ann.json: entry 0 (log A): event 0: crosswalk change_type 'repaint_crosswalk' is neither "
             "insert_crosswalk nor delete_crosswalk");
-  EXPECT_EQ(error_of(R"([{"log_id": "A", "events": [{"supercategory": "sign_change", "change_type": "x"}]}])"),
-            "ann.json: entry 0 (log A): event 0: unknown supercategory 'sign_change'");
+  EXPECT_EQ(
+      error_of(R"([{"log_id": "A", "events": [{"supercategory": "sign_change", "change_type": "x"}]}])"),
+      "ann.json: entry 0 (log A): event 0: unknown supercategory 'sign_change'");
   EXPECT_EQ(error_of(R"([{"log_id": "A", "events": []}, {"log_id": "A", "events": []}])"),
             "ann.json: entry 1 (log A): duplicate log_id");
   EXPECT_EQ(error_of(R"([{"log_id": "A", "events": [{"supercategory": "lane_geometry_change",
@@ -107,10 +113,12 @@ TEST(Annotations, StructuralErrorsNameTheFileEntryAndLog) {
   // Entry 12 of a longer list.
   std::string text = "[";
   for (int i = 0; i < 12; ++i) text += R"({"log_id": "L)" + std::to_string(i) + R"(", "events": []},)";
-  text += R"({"log_id": "X", "events": [{"supercategory": "lane_geometry_change", "change_type": "lane_geometry_change",
+  text +=
+      R"({"log_id": "X", "events": [{"supercategory": "lane_geometry_change", "change_type": "lane_geometry_change",
             "change_endpoints": [{"City Coords": [1]}]}]}])";
-  EXPECT_EQ(error_of(text), "ann.json: entry 12 (log X): event 0: change_endpoints[0]: 'City Coords' must be a list "
-                            "of two numbers");
+  EXPECT_EQ(error_of(text),
+            "ann.json: entry 12 (log X): event 0: change_endpoints[0]: 'City Coords' must be a list "
+            "of two numbers");
 }
 
 TEST(Annotations, MissingFileNamesThePath) {

@@ -1,11 +1,11 @@
 // Event distances under both rules, on geometry with known answers (tbv-method.md §9.2).
+#include "labels/distances.h"
+
 #include <gtest/gtest.h>
 
 #include <algorithm>
 #include <cmath>
 #include <limits>
-
-#include "labels/distances.h"
 
 namespace tbv {
 namespace {
@@ -46,7 +46,8 @@ TEST(LinfDistance, MatchesDenseSamplingOnAwkwardSegments) {
       {{-4, 3}, {6, -2}}, {{2, 2}, {2.5, -9}}, {{-7, -7}, {8, 1}}, {{5, 5}, {-5, 6}}};
   for (const auto& [a, b] : segments) {
     double sampled = std::numeric_limits<double>::infinity();
-    for (int i = 0; i <= 200000; ++i) sampled = std::min(sampled, linf_distance(p, a + (b - a) * (i / 200000.0)));
+    for (int i = 0; i <= 200000; ++i)
+      sampled = std::min(sampled, linf_distance(p, a + (b - a) * (i / 200000.0)));
     EXPECT_NEAR(linf_point_to_segment_distance(p, a, b), sampled, 1e-4);
     EXPECT_LE(linf_point_to_segment_distance(p, a, b), sampled + 1e-12);
   }

@@ -1,12 +1,13 @@
 // Frame labels (duality, first-event rule, categories, both rules), ego-view visibility and the
 // JSON output (tbv-method.md §9.1-9.4).
+#include "labels/frame_labels.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
 
 #include "core/files.h"
-#include "labels/frame_labels.h"
 #include "labels/scoring.h"
 #include "test_support.h"
 
@@ -39,7 +40,8 @@ TEST(ChangeClasses, DualityAndIndices) {
   EXPECT_EQ(class_index(ChangeType::DeleteLaneMarking), 4);
   EXPECT_EQ(class_index(ChangeType::AddBikeLane), 5);
   EXPECT_EQ(class_index(ChangeType::ChangeLaneBoundaryDashSolid), 6);
-  EXPECT_EQ(map_change_class_name(ChangeType::ChangeLaneBoundaryDashSolid), "change_lane_boundary_dash_solid");
+  EXPECT_EQ(map_change_class_name(ChangeType::ChangeLaneBoundaryDashSolid),
+            "change_lane_boundary_dash_solid");
   EXPECT_EQ(map_change_class_from_name("add_bike_lane"), ChangeType::AddBikeLane);
   EXPECT_EQ(map_change_class_from_index(7), std::nullopt);
 }
@@ -52,7 +54,8 @@ TEST(ChangeClasses, CategoriesAreWorldSideFlagCombinations) {
   EXPECT_EQ(category_from_flags(true, false, true), ChangeCategory::crosswalk_deletion_and_lane_geometry);
   EXPECT_EQ(category_from_flags(false, true, true), ChangeCategory::crosswalk_addition_and_lane_geometry);
   EXPECT_EQ(category_from_flags(true, true, false), ChangeCategory::crosswalk_deletion_and_addition);
-  EXPECT_EQ(category_from_flags(true, true, true), ChangeCategory::crosswalk_deletion_addition_and_lane_geometry);
+  EXPECT_EQ(category_from_flags(true, true, true),
+            ChangeCategory::crosswalk_deletion_addition_and_lane_geometry);
 }
 
 TEST(FrameLabels, FirstInRangeEventInAnnotationOrderGivesTheClass) {
@@ -76,7 +79,8 @@ TEST(FrameLabels, FirstInRangeEventInAnnotationOrderGivesTheClass) {
 TEST(FrameLabels, TheRulesDisagreeAtFifteenFifteenFromALaneCorner) {
   const AnnotationSet set = parse_annotations(R"([{"log_id": "L", "events": [
     {"supercategory": "lane_geometry_change", "change_type": "lane_geometry_change", "change_endpoints": [
-      {"City Coords": [-10, 0]}, {"City Coords": [0, 0]}, {"City Coords": [0, -10]}]}]}])", "mem");
+      {"City Coords": [-10, 0]}, {"City Coords": [0, 0]}, {"City Coords": [0, -10]}]}]}])",
+                                              "mem");
   const FrameLabel f = label_frame(set.find("L"), "L", 1, {15, 15});
   EXPECT_TRUE(f.reference.is_match);
   EXPECT_EQ(f.reference.map_class, ChangeType::NoChange);
@@ -89,7 +93,8 @@ TEST(FrameLabels, TheRulesDisagreeAtFifteenFifteenFromALaneCorner) {
 TEST(FrameLabels, DiagonalTwentyFiveMetresFromACrosswalkIsNoChange) {
   const AnnotationSet set = parse_annotations(R"([{"log_id": "L", "events": [
     {"supercategory": "crosswalk_change", "change_type": "delete_crosswalk",
-     "polygon": [[0, 0], [10, 0], [10, 10], [0, 10]]}]}])", "mem");
+     "polygon": [[0, 0], [10, 0], [10, 10], [0, 10]]}]}])",
+                                              "mem");
   const FrameLabel out = label_frame(set.find("L"), "L", 1, {35, 35});
   EXPECT_TRUE(out.reference.is_match);
   EXPECT_TRUE(out.paper.is_match);
@@ -230,7 +235,8 @@ TEST(FrameLabelsJson, SchemaValuesAndDeterminism) {
 
 TEST(FrameLabelsJson, EventWithoutGeometryHasNullDistances) {
   const AnnotationSet set = parse_annotations(
-      R"([{"log_id": "L", "events": [{"supercategory": "crosswalk_change", "change_type": "insert_crosswalk"}]}])", "mem");
+      R"([{"log_id": "L", "events": [{"supercategory": "crosswalk_change", "change_type": "insert_crosswalk"}]}])",
+      "mem");
   const nlohmann::json f = frame_labels_to_json(label_frame(set.find("L"), "L", 1, {0, 0}), set.find("L"));
   EXPECT_EQ(f["events"][0]["has_geometry"], false);
   EXPECT_TRUE(f["events"][0]["distance_m"].is_null());

@@ -1,4 +1,6 @@
 // mAcc on known confusions, the scoring library and tbv-score end to end (tbv-method.md §9.5).
+#include "labels/macc.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -6,7 +8,6 @@
 
 #include "core/error.h"
 #include "core/files.h"
-#include "labels/macc.h"
 #include "labels/scoring.h"
 #include "test_support.h"
 
@@ -15,8 +16,8 @@ namespace {
 
 TEST(Macc, ThreeOfFourChangedAndOneOfTwoUnchanged) {
   // (true is_match, predicted is_match); changed = is_match false.
-  const std::vector<std::pair<bool, bool>> pairs = {
-      {false, false}, {false, false}, {false, false}, {false, true}, {true, true}, {true, false}};
+  const std::vector<std::pair<bool, bool>> pairs = {{false, false}, {false, false}, {false, false},
+                                                    {false, true},  {true, true},   {true, false}};
   const MaccResult r = compute_macc(pairs);
   EXPECT_EQ(r.frames(kChangedClass), 4);
   EXPECT_EQ(r.frames(kUnchangedClass), 2);
@@ -90,16 +91,24 @@ std::string error_of(const std::function<void()>& f) {
 }
 
 TEST(Scoring, InputErrorsNameTheFileAndEntry) {
-  EXPECT_EQ(error_of([] { parse_predictions(R"([{"log_id": "A", "timestamp_ns": 1, "score": 0.3}])", "p.json", {}); }),
+  EXPECT_EQ(error_of([] {
+              parse_predictions(R"([{"log_id": "A", "timestamp_ns": 1, "score": 0.3}])", "p.json", {});
+            }),
             "p.json: entry 0: has only a 'score'; give --threshold to turn scores into is_match");
-  EXPECT_EQ(error_of([] { parse_predictions(R"([{"log_id": "A", "timestamp_ns": 1.5, "is_match": true}])", "p.json", {}); }),
+  EXPECT_EQ(error_of([] {
+              parse_predictions(R"([{"log_id": "A", "timestamp_ns": 1.5, "is_match": true}])", "p.json", {});
+            }),
             "p.json: entry 0: 'timestamp_ns' must be an integer (or a string of digits)");
   EXPECT_EQ(error_of([] {
               parse_predictions(R"([{"log_id": "A", "timestamp_ns": 1, "is_match": true},
-                                   {"log_id": "A", "timestamp_ns": 1, "is_match": false}])", "p.json", {});
+                                   {"log_id": "A", "timestamp_ns": 1, "is_match": false}])",
+                                "p.json", {});
             }),
             "p.json: entry 1: frame (A, 1) repeats entry 0");
-  EXPECT_EQ(error_of([] { parse_scoring_labels(R"([{"log_id": "A", "timestamp_ns": 1, "is_match_paper": true}])", "l.json"); }),
+  EXPECT_EQ(error_of([] {
+              parse_scoring_labels(R"([{"log_id": "A", "timestamp_ns": 1, "is_match_paper": true}])",
+                                   "l.json");
+            }),
             "l.json: entry 0: 'is_match_reference' is missing");
   EXPECT_EQ(error_of([] { parse_scoring_labels(R"({"a": 1})", "l.json"); }),
             "l.json: the labels must be a JSON list of per-frame objects");
@@ -147,7 +156,8 @@ TEST_F(TbvScore, MissingPredictionsFailUnlessAllowed) {
   EXPECT_NE(strict.output.find("few.json: 4 labelled frame(s) have no prediction (use --allow-missing)"),
             std::string::npos)
       << strict.output;
-  const auto lenient = run("--labels " + path("labels.json") + " --predictions " + path("few.json") + " --allow-missing");
+  const auto lenient =
+      run("--labels " + path("labels.json") + " --predictions " + path("few.json") + " --allow-missing");
   EXPECT_EQ(lenient.exit_code, 0) << lenient.output;
   EXPECT_NE(lenient.output.find("mAcc: 1.0000"), std::string::npos) << lenient.output;
 }

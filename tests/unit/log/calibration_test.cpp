@@ -1,11 +1,12 @@
 // Calibration, poses and sweeps read from the real sample logs (av2-log-format.md §2.8, §3.4).
+#include "log/calibration.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <numbers>
 
 #include "core/error.h"
-#include "log/calibration.h"
 #include "test_support.h"
 
 namespace tbv {
@@ -14,7 +15,8 @@ namespace {
 constexpr double kDeg = 180.0 / std::numbers::pi;
 
 Calibration sample_calibration(const std::filesystem::path& log) {
-  return read_calibration(log / "calibration/egovehicle_SE3_sensor.feather", log / "calibration/intrinsics.feather");
+  return read_calibration(log / "calibration/egovehicle_SE3_sensor.feather",
+                          log / "calibration/intrinsics.feather");
 }
 
 TEST(Calibration, ReadsTheRealSampleByColumnName) {
@@ -49,15 +51,12 @@ TEST(Calibration, YawAndFovTableOfTheSampleLog) {
     int w, h;
     double yaw, hfov, vfov;
   };
-  const Row table[] = {{"ring_front_center", 1550, 2048, 0.0, 47.1, 59.9},
-                       {"ring_front_left", 2048, 1550, 44.9, 62.5, 49.3},
-                       {"ring_front_right", 2048, 1550, -45.0, 62.5, 49.4},
-                       {"ring_side_left", 2048, 1550, 99.2, 62.5, 49.3},
-                       {"ring_side_right", 2048, 1550, -98.9, 62.5, 49.4},
-                       {"ring_rear_left", 2048, 1550, 153.1, 62.6, 49.4},
-                       {"ring_rear_right", 2048, 1550, -152.8, 62.4, 49.3},
-                       {"stereo_front_left", 2048, 1550, 0.0, 62.4, 49.3},
-                       {"stereo_front_right", 2048, 1550, 0.3, 62.4, 49.3}};
+  const Row table[] = {
+      {"ring_front_center", 1550, 2048, 0.0, 47.1, 59.9},  {"ring_front_left", 2048, 1550, 44.9, 62.5, 49.3},
+      {"ring_front_right", 2048, 1550, -45.0, 62.5, 49.4}, {"ring_side_left", 2048, 1550, 99.2, 62.5, 49.3},
+      {"ring_side_right", 2048, 1550, -98.9, 62.5, 49.4},  {"ring_rear_left", 2048, 1550, 153.1, 62.6, 49.4},
+      {"ring_rear_right", 2048, 1550, -152.8, 62.4, 49.3}, {"stereo_front_left", 2048, 1550, 0.0, 62.4, 49.3},
+      {"stereo_front_right", 2048, 1550, 0.3, 62.4, 49.3}};
   for (const Row& row : table) {
     const CameraCalibration* c = cal.find_camera(row.name);
     ASSERT_NE(c, nullptr) << row.name;
@@ -81,7 +80,8 @@ TEST(Calibration, RealCamerasProjectAndUnprojectSubPixel) {
     EXPECT_NEAR(centre.u, c.cx, 1e-9) << c.name;
     EXPECT_NEAR(centre.v, c.cy, 1e-9) << c.name;
     EXPECT_NEAR(centre.z, 12.0, 1e-9) << c.name;
-    for (const auto& [col, row] : {std::pair{0, 0}, {c.width - 1, c.height - 1}, {c.width / 3, c.height / 5}}) {
+    for (const auto& [col, row] :
+         {std::pair{0, 0}, {c.width - 1, c.height - 1}, {c.width / 3, c.height / 5}}) {
       const Eigen::Vector3d p = cam.ego_SE3_camera().translation() + 20.0 * cam.pixel_ray_ego(col, row);
       const ImagePoint back = cam.project_ego(p);
       EXPECT_NEAR(back.u, col, 1e-6) << c.name;
@@ -111,7 +111,8 @@ TEST(Calibration, MissingIntrinsicsFileIsAnErrorNamingIt) {
 
 TEST(Poses, RealPoseTable) {
   TBV_REQUIRE_SAMPLE_DATA(data);
-  const PoseTable poses = read_pose_table(data / "av2_sensor" / testing::kSampleLogId / "city_SE3_egovehicle.feather");
+  const PoseTable poses =
+      read_pose_table(data / "av2_sensor" / testing::kSampleLogId / "city_SE3_egovehicle.feather");
   ASSERT_EQ(poses.size(), 2706u);
   EXPECT_EQ(poses.timestamps().front(), 315966253572412942);
   EXPECT_EQ(poses.timestamps().back(), 315966269522412935);
@@ -134,8 +135,8 @@ TEST(Poses, RealPoseTable) {
 
 TEST(Sweeps, RealSweepRowZero) {
   TBV_REQUIRE_SAMPLE_DATA(data);
-  const LidarSweep sweep =
-      read_lidar_sweep(data / "av2_sensor" / testing::kSampleLogId / "sensors/lidar/315966265259836000.feather");
+  const LidarSweep sweep = read_lidar_sweep(data / "av2_sensor" / testing::kSampleLogId /
+                                            "sensors/lidar/315966265259836000.feather");
   ASSERT_EQ(sweep.size(), 99229u);
   EXPECT_FLOAT_EQ(sweep.x[0], -1.537109375f);
   EXPECT_FLOAT_EQ(sweep.y[0], 3.060546875f);

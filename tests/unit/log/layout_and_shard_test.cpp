@@ -28,13 +28,14 @@ TEST(LogLayout, ParsesTimestampsStrictly) {
 }
 
 TEST(LogLayout, CityFromMapNamesNeverSplitsTheLogIdOnDoubleUnderscore) {
-  EXPECT_EQ(city_from_map_names("log_map_archive_VvgE5LfOzIahbS266MFW7tP2al00LhQn__Autumn_2020____WDC_city_1.json",
-                                "VvgE5LfOzIahbS266MFW7tP2al00LhQn__Autumn_2020_ground_height_surface____WDC.npy", "m"),
+  EXPECT_EQ(city_from_map_names(
+                "log_map_archive_VvgE5LfOzIahbS266MFW7tP2al00LhQn__Autumn_2020____WDC_city_1.json",
+                "VvgE5LfOzIahbS266MFW7tP2al00LhQn__Autumn_2020_ground_height_surface____WDC.npy", "m"),
             "WDC");
   // The av2 test fixture has no ____<CITY> in the map name: fall back to the ground raster name.
-  EXPECT_EQ(city_from_map_names("log_map_archive_dummy_log_map_v2_gs1B8ZCv7DMi8cMt5aN5rSYjQidJXvGP__2020-07-21-Z1F0076.json",
-                                "gs1B8ZCv7DMi8cMt5aN5rSYjQidJXvGP__2020-07-21-Z1F0076_ground_height_surface____MIA.npy",
-                                "m"),
+  EXPECT_EQ(city_from_map_names(
+                "log_map_archive_dummy_log_map_v2_gs1B8ZCv7DMi8cMt5aN5rSYjQidJXvGP__2020-07-21-Z1F0076.json",
+                "gs1B8ZCv7DMi8cMt5aN5rSYjQidJXvGP__2020-07-21-Z1F0076_ground_height_surface____MIA.npy", "m"),
             "MIA");
   EXPECT_THROW(city_from_map_names("log_map_archive_x.json", "x_ground_height_surface.npy", "m"), Error);
 }
@@ -43,11 +44,14 @@ TEST(LogLayout, FindsTheFilesOfTheRealSampleLog) {
   TBV_REQUIRE_SAMPLE_DATA(data);
   const LogLayout layout = discover_log_layout(data / "av2_sensor" / testing::kSampleLogId);
   EXPECT_EQ(layout.city, "PIT");
-  EXPECT_EQ(layout.vector_map, "map/log_map_archive_7fab2350-7eaf-3b7e-a39d-6937a4c1bede____PIT_city_47896.json");
-  EXPECT_EQ(layout.ground_height, "map/7fab2350-7eaf-3b7e-a39d-6937a4c1bede_ground_height_surface____PIT.npy");
+  EXPECT_EQ(layout.vector_map,
+            "map/log_map_archive_7fab2350-7eaf-3b7e-a39d-6937a4c1bede____PIT_city_47896.json");
+  EXPECT_EQ(layout.ground_height,
+            "map/7fab2350-7eaf-3b7e-a39d-6937a4c1bede_ground_height_surface____PIT.npy");
   EXPECT_EQ(layout.sim2, "map/7fab2350-7eaf-3b7e-a39d-6937a4c1bede___img_Sim2_city.json");
   ASSERT_EQ(layout.sweeps.size(), 2u);
-  EXPECT_EQ(layout.sweeps[0], (TimestampedFile{315966265259836000, "sensors/lidar/315966265259836000.feather", 1013762}));
+  EXPECT_EQ(layout.sweeps[0],
+            (TimestampedFile{315966265259836000, "sensors/lidar/315966265259836000.feather", 1013762}));
   EXPECT_EQ(layout.sweeps[1].timestamp_ns, 315966265360032000);
   EXPECT_FALSE(layout.has_camera_folders());
 }
@@ -55,11 +59,12 @@ TEST(LogLayout, FindsTheFilesOfTheRealSampleLog) {
 // A fake log folder of empty files, enough for the listing (not for reading).
 fs::path fake_log(const fs::path& root) {
   const fs::path log = root / "abc";
-  for (const char* f : {"city_SE3_egovehicle.feather", "calibration/egovehicle_SE3_sensor.feather",
-                        "calibration/intrinsics.feather", "map/log_map_archive_abc____PIT_city_1.json",
-                        "map/abc_ground_height_surface____PIT.npy", "map/abc___img_Sim2_city.json",
-                        "sensors/lidar/1000.feather", "sensors/lidar/999.feather",
-                        "sensors/cameras/ring_front_center/20.jpg", "sensors/cameras/ring_front_center/3.jpg"})
+  for (const char* f :
+       {"city_SE3_egovehicle.feather", "calibration/egovehicle_SE3_sensor.feather",
+        "calibration/intrinsics.feather", "map/log_map_archive_abc____PIT_city_1.json",
+        "map/abc_ground_height_surface____PIT.npy", "map/abc___img_Sim2_city.json",
+        "sensors/lidar/1000.feather", "sensors/lidar/999.feather", "sensors/cameras/ring_front_center/20.jpg",
+        "sensors/cameras/ring_front_center/3.jpg"})
     write_file_atomic(log / f, "x");
   return log;
 }
@@ -138,7 +143,8 @@ TEST(IngestShard, RealSampleLogWithoutImagesGivesOneFrame) {
 TEST(IngestShard, RealSampleLogWithoutImagesFailsWhenImagesAreRequired) {
   TBV_REQUIRE_SAMPLE_DATA(data);
   try {
-    build_ingest_shard(data / "av2_sensor" / testing::kSampleLogId, testing::kSampleLogId, test_options(true));
+    build_ingest_shard(data / "av2_sensor" / testing::kSampleLogId, testing::kSampleLogId,
+                       test_options(true));
     FAIL() << "expected an error";
   } catch (const Error& e) {
     EXPECT_NE(e.where().find(testing::kSampleLogId), std::string::npos) << e.what();
@@ -150,27 +156,33 @@ IngestShard synthetic_shard() {
   IngestShard s;
   s.log_id = "VvgE5LfOzIahbS266MFW7tP2al00LhQn__Autumn_2020";
   s.city = "WDC";
-  s.files = LogFiles{"city_SE3_egovehicle.feather", "calibration/egovehicle_SE3_sensor.feather",
-                     "calibration/intrinsics.feather", "map/a.json", "map/b.npy", "map/c.json"};
+  s.files = LogFiles{"city_SE3_egovehicle.feather",
+                     "calibration/egovehicle_SE3_sensor.feather",
+                     "calibration/intrinsics.feather",
+                     "map/a.json",
+                     "map/b.npy",
+                     "map/c.json"};
   s.cameras_present = true;
   s.required_cameras = {"ring_front_center"};
-  s.calibration.cameras.push_back(CameraCalibration{"ring_front_center", 1550, 2048, 1776.0414843455, 1776.0414843455,
-                                                    777.9905731522801, 1013.5243245107571, -0.24, 0.1, 0.3,
-                                                    QuatPose{0.5, -0.5, 0.5, -0.5, 1.6, 0.0, 1.4}});
-  s.calibration.lidars.push_back(SensorCalibration{"up_lidar", QuatPose{0.9999870714742982, 0, 0, -0.005084966495157445,
-                                                                         1.35018, 0, 1.64042}});
+  s.calibration.cameras.push_back(
+      CameraCalibration{"ring_front_center", 1550, 2048, 1776.0414843455, 1776.0414843455, 777.9905731522801,
+                        1013.5243245107571, -0.24, 0.1, 0.3, QuatPose{0.5, -0.5, 0.5, -0.5, 1.6, 0.0, 1.4}});
+  s.calibration.lidars.push_back(SensorCalibration{
+      "up_lidar", QuatPose{0.9999870714742982, 0, 0, -0.005084966495157445, 1.35018, 0, 1.64042}});
   ShardSweep a;
   a.timestamp_ns = 315966265259836000;
   a.path = "sensors/lidar/315966265259836000.feather";
   a.points = 99229;
   a.pose_available = a.camera_complete = a.is_frame = a.is_cast = true;
-  a.images["ring_front_center"] = ShardImage{315966265249927216, -9908784, "sensors/cameras/ring_front_center/315966265249927216.jpg"};
+  a.images["ring_front_center"] =
+      ShardImage{315966265249927216, -9908784, "sensors/cameras/ring_front_center/315966265249927216.jpg"};
   ShardSweep b = a;
   b.timestamp_ns = 315966265360032001;
   b.is_frame = b.camera_complete = false;
   b.images["ring_front_center"] = std::nullopt;
   s.sweeps = {a, b};
-  s.poses = {ShardPose{315966265249927216, QuatPose{0.1 / 1.0, 0.0, 0.0, std::sqrt(0.99), 5172.668216028519, 2419.1, 66.9}, true},
+  s.poses = {ShardPose{315966265249927216,
+                       QuatPose{0.1 / 1.0, 0.0, 0.0, std::sqrt(0.99), 5172.668216028519, 2419.1, 66.9}, true},
              ShardPose{315966265259836000, QuatPose{1, 0, 0, 0, 5172.7, 2419.2, 66.93}, false}};
   s.frames = {ShardFrame{0, a.timestamp_ns, 0, s.poses[1].city_SE3_ego}};
   s.warmup_casts = {ShardCast{b.timestamp_ns, 1}};
@@ -202,7 +214,8 @@ TEST(IngestShard, ReaderRejectsDoubleTimestampsAndWrongSchema) {
     ingest_shard_from_json(j, "log.json");
     FAIL() << "expected an error";
   } catch (const Error& e) {
-    EXPECT_NE(std::string(e.what()).find("sweeps[0]: key 'timestamp_ns' must be an integer"), std::string::npos)
+    EXPECT_NE(std::string(e.what()).find("sweeps[0]: key 'timestamp_ns' must be an integer"),
+              std::string::npos)
         << e.what();
   }
   j = to_json(synthetic_shard());
@@ -224,7 +237,8 @@ TEST(IngestOptions, ReadFromTheDefaultConfig) {
   EXPECT_EQ(o.settings.warmup_casts, 10);
   EXPECT_EQ(o.required_cameras.size(), 7u);
   EXPECT_TRUE(o.require_camera_images);
-  const IngestOptions t = IngestOptions::from_config(Config::load_file(testing::source_dir() / "configs" / "test.yaml"));
+  const IngestOptions t =
+      IngestOptions::from_config(Config::load_file(testing::source_dir() / "configs" / "test.yaml"));
   EXPECT_FALSE(t.require_camera_images);
 }
 

@@ -24,8 +24,8 @@ TEST(NearestImage, PicksSmallestDtTieGoesToEarlierAndToleranceIsInclusive) {
   EXPECT_EQ(later->timestamp_ns, kL + 10 * kMs);
 
   const std::vector<std::int64_t> one = {kL + 25 * kMs};
-  EXPECT_TRUE(nearest_image(one, kL, 25 * kMs).has_value());        // exactly 25 ms: accepted
-  EXPECT_FALSE(nearest_image(one, kL - 1, 25 * kMs).has_value());   // 25 ms + 1 ns: rejected
+  EXPECT_TRUE(nearest_image(one, kL, 25 * kMs).has_value());       // exactly 25 ms: accepted
+  EXPECT_FALSE(nearest_image(one, kL - 1, 25 * kMs).has_value());  // 25 ms + 1 ns: rejected
   EXPECT_FALSE(nearest_image({}, kL, 25 * kMs).has_value());
   const auto last = nearest_image(images, kL + 100 * kMs, 60 * kMs);
   ASSERT_TRUE(last.has_value());
@@ -76,7 +76,8 @@ TEST(WarmupCasts, FollowTheReferenceLoop) {
   // sweep 3 (0.4 m from 100.8) no; sweep 4 (0.8 m) cast #3: warm-up over. Next frame: x > 105 -> sweep 13.
   EXPECT_EQ(s.frames(), (std::vector<std::size_t>{0, 13}));
   EXPECT_EQ(s.warmup_casts(), (std::vector<std::size_t>{2, 4}));
-  for (std::size_t i = 0; i < sweeps.size(); ++i) EXPECT_EQ(s.is_cast[i], i == 0 || i == 2 || i == 4 || i == 13);
+  for (std::size_t i = 0; i < sweeps.size(); ++i)
+    EXPECT_EQ(s.is_cast[i], i == 0 || i == 2 || i == 4 || i == 13);
 }
 
 TEST(WarmupCasts, MeasureMotionFromTheLastCastAndSkipUnusableSweeps) {

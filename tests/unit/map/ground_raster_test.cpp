@@ -30,7 +30,8 @@ GroundRaster load_raster(const fs::path& log_dir) {
 //   row 1: 4 5 NaN
 GroundRaster small_raster() {
   const float nan = std::nanf("");
-  return GroundRaster(2, 3, {1, 2, 3, 4, 5, nan}, Sim2(Eigen::Matrix2d::Identity(), Eigen::Vector2d(-10, -20), 1.0));
+  return GroundRaster(2, 3, {1, 2, 3, 4, 5, nan},
+                      Sim2(Eigen::Matrix2d::Identity(), Eigen::Vector2d(-10, -20), 1.0));
 }
 
 TEST(GroundRasterReal, PittsburghWorkedExample) {

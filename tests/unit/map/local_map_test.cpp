@@ -21,7 +21,9 @@ fs::path map_archive(const fs::path& log_dir) {
   return {};
 }
 
-Eigen::AlignedBox2d box(double x0, double y0, double x1, double y1) { return {V2(x0, y0), V2(x1, y1)}; }
+Eigen::AlignedBox2d box(double x0, double y0, double x1, double y1) {
+  return {V2(x0, y0), V2(x1, y1)};
+}
 
 LaneSegment straight_lane(std::int64_t id, double x0, double x1, double y) {
   LaneSegment lane;
@@ -38,7 +40,8 @@ std::vector<std::int64_t> lane_ids(const LocalMap& local) {
 }
 
 TEST(SpatialGrid, ReturnsBoxesMeetingTheOpenSquare) {
-  const SpatialGrid grid({box(0, 0, 1, 1), box(50, 50, 60, 60), box(-100, 0, 100, 1), Eigen::AlignedBox2d()}, 10.0);
+  const SpatialGrid grid({box(0, 0, 1, 1), box(50, 50, 60, 60), box(-100, 0, 100, 1), Eigen::AlignedBox2d()},
+                         10.0);
   EXPECT_EQ(grid.size(), 4u);
   EXPECT_EQ(grid.query(V2(0.5, 0.5), 1.0), (std::vector<std::size_t>{0, 2}));
   EXPECT_EQ(grid.query(V2(55, 55), 1.0), (std::vector<std::size_t>{1}));
@@ -46,7 +49,8 @@ TEST(SpatialGrid, ReturnsBoxesMeetingTheOpenSquare) {
   // Open square: a box whose edge is exactly at distance r is not returned.
   EXPECT_EQ(grid.query(V2(3, 0.5), 2.0), (std::vector<std::size_t>{2}));
   EXPECT_EQ(grid.query(V2(2.999, 0.5), 2.0), (std::vector<std::size_t>{0, 2}));
-  EXPECT_EQ(grid.query(V2(0, 0), std::numeric_limits<double>::infinity()), (std::vector<std::size_t>{0, 1, 2}));
+  EXPECT_EQ(grid.query(V2(0, 0), std::numeric_limits<double>::infinity()),
+            (std::vector<std::size_t>{0, 1, 2}));
   EXPECT_TRUE(grid.query(V2(1e6, 1e6), 5.0).empty());
   EXPECT_TRUE(grid.query(V2(std::nan(""), 0), 5.0).empty());
   EXPECT_TRUE(grid.query(V2(0, 0), 0.0).empty());
@@ -61,10 +65,10 @@ TEST(SpatialGrid, HugeExtentsStayBounded) {
 
 TEST(LocalMapSynthetic, SelectionByBoundarySamplesLinf) {
   VectorMap map;
-  map.lane_segments = {straight_lane(1, -100, 100, 0),   // vertices far away, samples pass the centre
-                       straight_lane(2, 30, 40, 0),      // entirely outside 20 m
-                       straight_lane(3, 19, 25, 0),      // first vertex within 20 m
-                       straight_lane(4, -5, 5, 19.5)};   // right boundary at y = 19.5, left at 22.5
+  map.lane_segments = {straight_lane(1, -100, 100, 0),  // vertices far away, samples pass the centre
+                       straight_lane(2, 30, 40, 0),     // entirely outside 20 m
+                       straight_lane(3, 19, 25, 0),     // first vertex within 20 m
+                       straight_lane(4, -5, 5, 19.5)};  // right boundary at y = 19.5, left at 22.5
   map.lane_segments[0].is_intersection = true;
   map.lane_segments[0].successors = {3, 77};
   PedestrianCrossing near_crossing{10, {V3(14, -1, 0), V3(14, 1, 0)}, {V3(16, -1, 0), V3(16, 1, 0)}};
@@ -80,13 +84,14 @@ TEST(LocalMapSynthetic, SelectionByBoundarySamplesLinf) {
     EXPECT_TRUE(local.contains_lane(3));
     EXPECT_FALSE(local.contains_lane(2));
     EXPECT_FALSE(local.contains_lane(77));
-    ASSERT_EQ(local.crossings.size(), 2u);  // all crossings, flagged
+    ASSERT_EQ(local.crossings.size(), 2u);    // all crossings, flagged
     EXPECT_TRUE(local.crossings[0].nearby);   // x = 14 < 15
     EXPECT_FALSE(local.crossings[1].nearby);  // nearest sample x = 16
     EXPECT_EQ(local.nearby_crossing_indices(), std::vector<std::size_t>{0});
     ASSERT_EQ(local.drivable_areas.size(), 1u);
     EXPECT_EQ(local.drivable_areas[0].id, 20);
-    EXPECT_EQ(local.nonfringe_lane_ids(), (std::vector<std::int64_t>{1}));  // 15 m: lanes 3 (x>=19), 4 (y>=19.5) are fringe
+    EXPECT_EQ(local.nonfringe_lane_ids(),
+              (std::vector<std::int64_t>{1}));  // 15 m: lanes 3 (x>=19), 4 (y>=19.5) are fringe
     const auto markings = local.lane_markings();
     ASSERT_EQ(markings.size(), 6u);
     EXPECT_EQ(markings[1].lane_id, 1);

@@ -25,7 +25,9 @@ fs::path map_archive(const fs::path& log_dir) {
   return {};
 }
 
-json point(double x, double y, double z) { return {{"x", x}, {"y", y}, {"z", z}}; }
+json point(double x, double y, double z) {
+  return {{"x", x}, {"y", y}, {"z", z}};
+}
 
 json lane_json(std::int64_t id) {
   return {{"id", id},
@@ -54,7 +56,7 @@ json area_json(std::int64_t id) {
 json small_map() {
   json lanes = {{"1234", lane_json(1234)}, {"1235", lane_json(1235)}};
   lanes["1234"]["successors"] = {1235, 999999};  // 999999 is outside the map
-  lanes["1234"]["left_neighbor_id"] = 1235;        // opposite-direction left neighbours name each other
+  lanes["1234"]["left_neighbor_id"] = 1235;      // opposite-direction left neighbours name each other
   lanes["1235"]["left_neighbor_id"] = 1234;
   return {{"lane_segments", lanes},
           {"pedestrian_crossings", {{"7", crossing_json(7)}}},
@@ -70,8 +72,12 @@ std::string error_of(const std::string& text) {
   return "no error";
 }
 
-std::string error_of(const json& j) { return error_of(j.dump()); }
-std::string error_of(const char* text) { return error_of(std::string(text)); }
+std::string error_of(const json& j) {
+  return error_of(j.dump());
+}
+std::string error_of(const char* text) {
+  return error_of(std::string(text));
+}
 
 TEST(VectorMapReal, PittsburghCounts) {
   TBV_REQUIRE_SAMPLE_DATA(data);
@@ -198,7 +204,8 @@ TEST(VectorMapParse, AllMarkTypesAndLaneTypesAreRead) {
 
 TEST(VectorMapParse, MalformedInputsNameTheFileAndEntity) {
   EXPECT_TRUE(error_of("{\"lane_segments\": ").starts_with("x.json: malformed JSON: "));
-  EXPECT_TRUE(error_of("{\"lane_segments\": {}, \"drivable_areas\": {}, \"x\": NaN}").starts_with("x.json: malformed JSON"));
+  EXPECT_TRUE(error_of("{\"lane_segments\": {}, \"drivable_areas\": {}, \"x\": NaN}")
+                  .starts_with("x.json: malformed JSON"));
   EXPECT_EQ(error_of("[1, 2]"), "x.json: the vector map must be a JSON object");
   EXPECT_EQ(error_of("{\"drivable_areas\": {}}"), "x.json: missing top-level key 'lane_segments'");
   EXPECT_EQ(error_of("{\"lane_segments\": [], \"drivable_areas\": {}}"),
@@ -213,7 +220,8 @@ TEST(VectorMapParse, MalformedInputsNameTheFileAndEntity) {
             "x.json: lane 1234: unknown left_lane_mark_type 'FOO'");
   EXPECT_EQ(with_lane([](json& l) { l["right_lane_mark_type"] = 3; }),
             "x.json: lane 1234: 'right_lane_mark_type' must be a string");
-  EXPECT_EQ(with_lane([](json& l) { l["lane_type"] = "TRAM"; }), "x.json: lane 1234: unknown lane_type 'TRAM'");
+  EXPECT_EQ(with_lane([](json& l) { l["lane_type"] = "TRAM"; }),
+            "x.json: lane 1234: unknown lane_type 'TRAM'");
   EXPECT_EQ(with_lane([](json& l) { l.erase("successors"); }), "x.json: lane 1234: missing key 'successors'");
   EXPECT_EQ(with_lane([](json& l) { l["is_intersection"] = "yes"; }),
             "x.json: lane 1234: 'is_intersection' must be a boolean");
@@ -227,7 +235,8 @@ TEST(VectorMapParse, MalformedInputsNameTheFileAndEntity) {
             "x.json: lane 1234: a point of 'right_lane_boundary' lacks 'z'");
   EXPECT_EQ(with_lane([](json& l) { l["right_lane_boundary"][1]["y"] = "2"; }),
             "x.json: lane 1234: 'y' of a point of 'right_lane_boundary' must be a number");
-  EXPECT_EQ(with_lane([](json& l) { l["id"] = 4321; }), "x.json: lane '1234': id 4321 does not match its key");
+  EXPECT_EQ(with_lane([](json& l) { l["id"] = 4321; }),
+            "x.json: lane '1234': id 4321 does not match its key");
   EXPECT_EQ(with_lane([](json& l) { l["id"] = "1234"; }), "x.json: lane '1234': 'id' must be an integer");
   EXPECT_EQ(with_lane([](json& l) { l["successors"] = {18446744073709551615ULL}; }),
             "x.json: lane 1234: an entry of 'successors' 18446744073709551615 does not fit a 64-bit id");
@@ -237,7 +246,8 @@ TEST(VectorMapParse, MalformedInputsNameTheFileAndEntity) {
   EXPECT_EQ(error_of(bad_edge), "x.json: pedestrian crossing 7: edge1 has 3 point(s) (expected 2)");
   json small_area = small_map();
   small_area["drivable_areas"]["9"]["area_boundary"].erase(0);
-  EXPECT_EQ(error_of(small_area), "x.json: drivable area 9: area_boundary has 2 point(s) (at least 3 needed)");
+  EXPECT_EQ(error_of(small_area),
+            "x.json: drivable area 9: area_boundary has 2 point(s) (at least 3 needed)");
 
   // A number too large for a double reads as infinity and is rejected as non-finite.
   std::string huge = small_map().dump();

@@ -18,7 +18,8 @@ TriangleMesh random_mesh(int n, std::uint32_t seed) {
   std::uniform_real_distribution<double> jitter(-0.4, 0.4), height(40.0, 80.0);
   TriangleMesh mesh;
   for (int j = 0; j < n; ++j)
-    for (int i = 0; i < n; ++i) mesh.vertices.emplace_back(5000.0 + i + jitter(rng), 2400.0 + j + jitter(rng), height(rng));
+    for (int i = 0; i < n; ++i)
+      mesh.vertices.emplace_back(5000.0 + i + jitter(rng), 2400.0 + j + jitter(rng), height(rng));
   const auto at = [n](int i, int j) { return static_cast<std::uint32_t>(j * n + i); };
   for (int j = 0; j + 1 < n; ++j)
     for (int i = 0; i + 1 < n; ++i) {
@@ -48,7 +49,8 @@ DracoOptions with_method(DracoMethod method, int bits = 0) {
 }
 
 // Decoded vertex -> index of the nearest original vertex (brute force), and that distance.
-std::vector<std::uint32_t> nearest_originals(const TriangleMesh& original, const TriangleMesh& decoded, double& worst) {
+std::vector<std::uint32_t> nearest_originals(const TriangleMesh& original, const TriangleMesh& decoded,
+                                             double& worst) {
   std::vector<std::uint32_t> match(decoded.vertices.size());
   worst = 0;
   for (std::size_t k = 0; k < decoded.vertices.size(); ++k) {
@@ -97,7 +99,8 @@ TEST(DracoMesh, EdgebreakerRoundTripKeepsFacesAndWindingInAnotherOrder) {
     for (const auto& t : decoded.triangles) mapped.push_back({match[t[0]], match[t[1]], match[t[2]]});
     EXPECT_EQ(face_set(mapped), face_set(mesh.triangles));
     // Smaller than the order-keeping sequential file even for these incompressible random heights.
-    EXPECT_LT(encoding.bytes.size(), encode_draco_mesh(mesh, with_method(DracoMethod::sequential), "r").bytes.size());
+    EXPECT_LT(encoding.bytes.size(),
+              encode_draco_mesh(mesh, with_method(DracoMethod::sequential), "r").bytes.size());
   }
 }
 

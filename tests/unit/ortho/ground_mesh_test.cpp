@@ -24,15 +24,20 @@ GroundRaster synthetic_raster(std::size_t cells, double cell_m, double origin,
   std::vector<float> heights(cells * cells);
   for (std::size_t r = 0; r < cells; ++r)
     for (std::size_t c = 0; c < cells; ++c)
-      heights[r * cells + c] = static_cast<float>(height(origin + (c + 0.5) * cell_m, origin + (r + 0.5) * cell_m));
+      heights[r * cells + c] =
+          static_cast<float>(height(origin + (c + 0.5) * cell_m, origin + (r + 0.5) * cell_m));
   const Sim2 city_to_raster(Eigen::Matrix2d::Identity(), Eigen::Vector2d(-origin, -origin), 1.0 / cell_m);
   return GroundRaster(cells, cells, std::move(heights), city_to_raster);
 }
 
-double plane(double x, double y) { return 0.1 * x + 0.2 * y + 5.0; }
+double plane(double x, double y) {
+  return 0.1 * x + 0.2 * y + 5.0;
+}
 
 // The plane on 0.3 m cells (like the real rasters) from -100 m to +125 m in x and y.
-GroundRaster plane_raster() { return synthetic_raster(750, 0.3, -100.0, plane); }
+GroundRaster plane_raster() {
+  return synthetic_raster(750, 0.3, -100.0, plane);
+}
 
 double triangle_normal_z(const TriangleMesh& mesh, const std::array<std::uint32_t, 3>& t) {
   const Eigen::Vector3d e1 = mesh.vertices[t[1]] - mesh.vertices[t[0]];
@@ -78,7 +83,8 @@ TEST(GroundMesh, EveryPointOfTheSquareIsCoveredAndInterpolatedExactly) {
   // The corners of the square itself.
   for (const double sx : {-25.0, 25.0})
     for (const double sy : {-25.0, 25.0})
-      EXPECT_NEAR(heights.height_at(centre.x() + sx, centre.y() + sy), plane(centre.x() + sx, centre.y() + sy), 1e-5);
+      EXPECT_NEAR(heights.height_at(centre.x() + sx, centre.y() + sy),
+                  plane(centre.x() + sx, centre.y() + sy), 1e-5);
   EXPECT_TRUE(std::isnan(heights.height_at(centre.x() + 27.0, centre.y())));
 }
 
@@ -163,7 +169,8 @@ TriangleMesh scrambled(const TriangleMesh& mesh) {
 TEST(GroundMeshHeights, IndependentOfOrderAndSurvivesDracoRoundTrip) {
   const Eigen::Vector2d centre(3.3, -7.8);
   const TriangleMesh mesh = build_ground_mesh(plane_raster(), {centre}, 25.0, 1.0);
-  const TriangleMesh decoded = decode_draco_mesh(encode_draco_mesh(mesh, DracoOptions{}, "plane").bytes, "plane");
+  const TriangleMesh decoded =
+      decode_draco_mesh(encode_draco_mesh(mesh, DracoOptions{}, "plane").bytes, "plane");
   const GroundMeshHeights a(mesh, 1.0), b(scrambled(mesh), 1.0), c(decoded, 1.0);
   EXPECT_EQ(a.cells(), 51u * 51u);
   EXPECT_EQ(b.cells(), a.cells());
@@ -192,7 +199,8 @@ TEST(CanonicalGroundMesh, RejectsMeshesThatAreNotLatticeCells) {
   std::swap(flipped.triangles[0][1], flipped.triangles[0][2]);  // wrong winding
   EXPECT_THROW(canonical_ground_mesh(flipped, 1.0, "m"), Error);
   TriangleMesh other_diagonal = mesh;
-  other_diagonal.triangles[0] = {mesh.triangles[1][2], mesh.triangles[0][2], mesh.triangles[0][0]};  // (d, c, a)
+  other_diagonal.triangles[0] = {mesh.triangles[1][2], mesh.triangles[0][2],
+                                 mesh.triangles[0][0]};  // (d, c, a)
   EXPECT_THROW(canonical_ground_mesh(other_diagonal, 1.0, "m"), Error);
   TriangleMesh twice = mesh;
   twice.triangles.push_back(mesh.triangles[0]);
@@ -275,8 +283,9 @@ TEST(GroundMesh, RealRasterAroundTheFirstPose) {
   EXPECT_LT(worst, 0.005);
   RecordProperty("triangles", static_cast<int>(mesh.triangles.size()));
   RecordProperty("drc_bytes", static_cast<int>(encoding.bytes.size()));
-  std::printf("real mesh: %zu vertices, %zu triangles, %zu B at %d bits, max error %.3f mm\n", mesh.vertices.size(),
-              mesh.triangles.size(), encoding.bytes.size(), encoding.position_bits, worst * 1000);
+  std::printf("real mesh: %zu vertices, %zu triangles, %zu B at %d bits, max error %.3f mm\n",
+              mesh.vertices.size(), mesh.triangles.size(), encoding.bytes.size(), encoding.position_bits,
+              worst * 1000);
 }
 
 }  // namespace

@@ -12,7 +12,9 @@
 namespace tbv {
 namespace {
 
-std::string test_config() { return (testing::source_dir() / "configs" / "test.yaml").string(); }
+std::string test_config() {
+  return (testing::source_dir() / "configs" / "test.yaml").string();
+}
 
 // Ingest + groundmesh on the real sample log (poses and map, no camera images).
 TEST(GroundMeshStage, RealSampleLogEndToEnd) {
@@ -23,7 +25,9 @@ TEST(GroundMeshStage, RealSampleLogEndToEnd) {
   IngestStage ingest;
   ASSERT_EQ(testing::run_stage(ingest, {"--config", test_config(), "--out", out, "-q", log.string()}), 0);
   GroundMeshStage stage;
-  ASSERT_EQ(testing::run_stage(stage, {"--config", test_config(), "--out", out, "-q", "--threads", "2", log.string()}), 0);
+  ASSERT_EQ(testing::run_stage(
+                stage, {"--config", test_config(), "--out", out, "-q", "--threads", "2", log.string()}),
+            0);
 
   const fs::path stage_dir = dir / "out" / testing::kSampleLogId / "groundmesh";
   const auto record = read_record(stage_dir);
@@ -70,7 +74,9 @@ TEST(GroundMeshStage, RealSampleLogEndToEnd) {
   // Same inputs, another thread count: byte-identical outputs.
   const std::string drc = read_file(stage_dir / "mesh.drc");
   const std::string sidecar = read_file(stage_dir / "mesh.json");
-  ASSERT_EQ(testing::run_stage(stage, {"--config", test_config(), "--out", out, "-q", "--threads", "1", log.string()}), 0);
+  ASSERT_EQ(testing::run_stage(
+                stage, {"--config", test_config(), "--out", out, "-q", "--threads", "1", log.string()}),
+            0);
   EXPECT_EQ(read_file(stage_dir / "mesh.drc"), drc);
   EXPECT_EQ(read_file(stage_dir / "mesh.json"), sidecar);
 }
@@ -80,7 +86,9 @@ TEST(GroundMeshStage, FailsWithoutIngest) {
   const fs::path log = data / "av2_sensor" / testing::kSampleLogId;
   testing::ScratchDir dir;
   GroundMeshStage stage;
-  EXPECT_EQ(testing::run_stage(stage, {"--config", test_config(), "--out", (dir / "out").string(), "-q", log.string()}), 1);
+  EXPECT_EQ(testing::run_stage(
+                stage, {"--config", test_config(), "--out", (dir / "out").string(), "-q", log.string()}),
+            1);
   const auto record = read_record(dir / "out" / testing::kSampleLogId / "groundmesh");
   ASSERT_TRUE(record);
   EXPECT_EQ(record->status, "failed");

@@ -24,7 +24,8 @@ TEST(OrthoHoleFill, FillsAOnePixelGapInsideAndLeavesOutsideUnobserved) {
     EXPECT_EQ(rgb.at<cv::Vec3b>(r, 20), cv::Vec3b(100, 150, 200)) << r;
   }
   EXPECT_EQ(valid.at<std::uint8_t>(15, 15), kValidObserved);
-  for (const cv::Point p : {cv::Point(5, 5), cv::Point(9, 20), cv::Point(31, 20), cv::Point(20, 9), cv::Point(20, 31)}) {
+  for (const cv::Point p :
+       {cv::Point(5, 5), cv::Point(9, 20), cv::Point(31, 20), cv::Point(20, 9), cv::Point(20, 31)}) {
     EXPECT_EQ(valid.at<std::uint8_t>(p), kValidNever) << p;
     EXPECT_EQ(rgb.at<cv::Vec3b>(p), cv::Vec3b(0, 0, 0)) << p;
   }
@@ -35,7 +36,7 @@ TEST(OrthoHoleFill, BlendsTheRimAndRespectsTheLimit) {
   cv::Mat valid(30, 60, CV_8U, cv::Scalar(kValidNever));
   rgb(cv::Rect(0, 0, 20, 30)).setTo(cv::Scalar(0, 0, 0));
   rgb(cv::Rect(23, 0, 9, 30)).setTo(cv::Scalar(200, 200, 200));
-  valid(cv::Rect(0, 0, 20, 30)).setTo(cv::Scalar(kValidObserved));   // black, observed
+  valid(cv::Rect(0, 0, 20, 30)).setTo(cv::Scalar(kValidObserved));  // black, observed
   valid(cv::Rect(23, 0, 9, 30)).setTo(cv::Scalar(kValidObserved));  // grey; a 3-px gap 20..22
   rgb(cv::Rect(50, 0, 10, 30)).setTo(cv::Scalar(50, 50, 50));
   valid(cv::Rect(50, 0, 10, 30)).setTo(cv::Scalar(kValidObserved));  // 18 px away: too far for k = 4
@@ -73,13 +74,14 @@ TEST(OrthoQuality, DecodeScaleKeepsFullResolutionAtTbvSizes) {
 
 TEST(OrthoEgoMask, TbvDefaultsApplyAtTheirImageSizes) {
   const auto dir = testing::source_dir() / "configs" / "masks";
-  const auto masks = load_ego_masks(dir, {"ring_rear_left", "ring_front_center", "ring_rear_right", "ring_side_left"});
+  const auto masks =
+      load_ego_masks(dir, {"ring_rear_left", "ring_front_center", "ring_rear_right", "ring_side_left"});
   ASSERT_EQ(masks.size(), 3u);
   // Front centre: full resolution, portrait.
   const cv::Mat front = masks.at("ring_front_center").rasterize(cv::Size(1550, 2048));
   EXPECT_EQ(front.at<std::uint8_t>(2040, 775), 255);
   EXPECT_EQ(front.at<std::uint8_t>(1700, 775), 0);
-  EXPECT_EQ(front.at<std::uint8_t>(1900, 5), 255);   // below (0,1887)
+  EXPECT_EQ(front.at<std::uint8_t>(1900, 5), 255);  // below (0,1887)
   EXPECT_EQ(front.at<std::uint8_t>(1870, 5), 0);
   // Rear left: drawn at 2048x1550, used at 1024x775 (x0.5): (0,1359)->(0,679.5), (1539,1549)->(769.5,774.5).
   const cv::Mat rear_left = masks.at("ring_rear_left").rasterize(cv::Size(1024, 775));

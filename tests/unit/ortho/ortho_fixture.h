@@ -45,13 +45,14 @@ inline PinholeCamera make_camera(int width = 160, int height = 120, double f = 1
                                  double yaw_deg = 0.0, double mount_height = 1.5) {
   const double p = pitch_deg * M_PI / 180.0;
   const Eigen::Vector3d z(std::cos(p), 0.0, -std::sin(p));  // optical axis
-  const Eigen::Vector3d x(0.0, -1.0, 0.0);                   // image right
-  const Eigen::Vector3d y = z.cross(x);                      // image down
+  const Eigen::Vector3d x(0.0, -1.0, 0.0);                  // image right
+  const Eigen::Vector3d y = z.cross(x);                     // image down
   Eigen::Matrix3d R;
   R.col(0) = x;
   R.col(1) = y;
   R.col(2) = z;
-  const Eigen::Matrix3d yaw = Eigen::AngleAxisd(yaw_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
+  const Eigen::Matrix3d yaw =
+      Eigen::AngleAxisd(yaw_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix();
   // A principal point off the image centre, as in real calibrations.
   return PinholeCamera("cam", width, height, f, f, 0.5 * width - 1.7, 0.5 * height + 2.3,
                        SE3(yaw * R, Eigen::Vector3d(0.0, 0.0, mount_height)));
@@ -61,8 +62,8 @@ inline SE3 ego_pose(const Eigen::Vector3d& xyz = kEgo, double yaw_deg = 0.0) {
   return SE3(Eigen::AngleAxisd(yaw_deg * M_PI / 180.0, Eigen::Vector3d::UnitZ()).toRotationMatrix(), xyz);
 }
 
-inline CameraImage make_image(const PinholeCamera& camera, const SE3& pose, const cv::Mat& rgb, int camera_index = 0,
-                              std::uint32_t sequence = 1) {
+inline CameraImage make_image(const PinholeCamera& camera, const SE3& pose, const cv::Mat& rgb,
+                              int camera_index = 0, std::uint32_t sequence = 1) {
   CameraImage image;
   image.camera = camera;
   image.city_SE3_ego = pose;

@@ -89,7 +89,8 @@ TEST(OrthoRaycast, BackFaceHitsAreDropped) {
   const TriangleMesh mesh = flat_ground();
   const EmbreeScene scene(mesh);
   const PinholeCamera camera = make_camera(160, 120, 100.0, -60.0);
-  const CameraImage image = make_image(camera, ego_pose(kEgo - Eigen::Vector3d(0, 0, 3.0)), solid(camera, {1, 2, 3}));
+  const CameraImage image =
+      make_image(camera, ego_pose(kEgo - Eigen::Vector3d(0, 0, 3.0)), solid(camera, {1, 2, 3}));
   CastStats stats;
   cast_image(scene, image, nullptr, options(OrthoMode::raycast), small_spec(), &stats);
   EXPECT_GT(stats.back_face, 1000u);
@@ -111,7 +112,8 @@ TEST(OrthoRaycast, RaysBeyondMaxRangeAreIgnored) {
     double far = 0.0;
     for (std::size_t k = 0; k + 1 < hits.rows.size(); ++k)
       for (std::uint32_t s = hits.rows[k]; s < hits.rows[k + 1]; ++s) {
-        const Eigen::Vector2i px = lattice_to_pixel(canvas, hits.samples[s].gcol, hits.grow0 + static_cast<int>(k));
+        const Eigen::Vector2i px =
+            lattice_to_pixel(canvas, hits.samples[s].gcol, hits.grow0 + static_cast<int>(k));
         const Eigen::Vector2d xy = canvas.pixel_centre_to_city(px.x(), px.y());
         far = std::max(far, std::hypot((xy - centre.head<2>()).norm(), 1.5));
       }

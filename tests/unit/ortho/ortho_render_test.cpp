@@ -24,7 +24,8 @@ Eigen::Vector3d ground_point(const CameraImage& image, double u, double v) {
   return o + d * ((kEgo.z() - o.z()) / d.z());
 }
 
-cv::Vec3b bev_colour(const OrthoImage& ortho, const BevCanvas& canvas, const Eigen::Vector3d& p, std::uint8_t* valid) {
+cv::Vec3b bev_colour(const OrthoImage& ortho, const BevCanvas& canvas, const Eigen::Vector3d& p,
+                     std::uint8_t* valid) {
   const cv::Point px = BevCanvas::pixel_index(canvas.city_to_pixel(p.head<2>()));
   *valid = ortho.valid.at<std::uint8_t>(px.y, px.x);
   return ortho.rgb.at<cv::Vec3b>(px.y, px.x);
@@ -61,8 +62,8 @@ TEST_P(OrthoRenderModes, NearerViewWinsOverMoreRecentAndEarlierCamera) {
   const PinholeCamera far_camera = make_camera(640, 480, 800.0, 11.0);
   const CameraImage near_image = make_image(near_camera, ego_pose(), solid(near_camera, {0, 255, 0}), 3, 1);
   // The far view is more recent and comes first in camera order: it would win every tie-break.
-  const CameraImage far_image =
-      make_image(far_camera, ego_pose(kEgo - Eigen::Vector3d(6.0, 0.0, 0.0)), solid(far_camera, {255, 0, 0}), 0, 2);
+  const CameraImage far_image = make_image(far_camera, ego_pose(kEgo - Eigen::Vector3d(6.0, 0.0, 0.0)),
+                                           solid(far_camera, {255, 0, 0}), 0, 2);
   const BevCanvas canvas(kEgo.head<2>(), small_spec());
   for (const bool near_first : {true, false}) {
     OrthoImageRenderer renderer(flat_ground(), options(GetParam()), small_spec());
@@ -73,7 +74,8 @@ TEST_P(OrthoRenderModes, NearerViewWinsOverMoreRecentAndEarlierCamera) {
     EXPECT_EQ(bev_colour(ortho, canvas, kEgo + Eigen::Vector3d(2.0, 0.0, 0.0), &valid), cv::Vec3b(0, 255, 0));
     EXPECT_EQ(valid, kValidObserved);
     // Behind the near camera only the far one sees the ground.
-    EXPECT_EQ(bev_colour(ortho, canvas, kEgo + Eigen::Vector3d(-2.5, 0.0, 0.0), &valid), cv::Vec3b(255, 0, 0));
+    EXPECT_EQ(bev_colour(ortho, canvas, kEgo + Eigen::Vector3d(-2.5, 0.0, 0.0), &valid),
+              cv::Vec3b(255, 0, 0));
     EXPECT_EQ(valid, kValidObserved);
   }
 }
@@ -116,7 +118,8 @@ TEST_P(OrthoRenderModes, OutputIsByteIdenticalForOneAndTwoThreads) {
   EXPECT_GT(a.observed, 10000u);
 }
 
-INSTANTIATE_TEST_SUITE_P(BothModes, OrthoRenderModes, ::testing::Values(OrthoMode::raycast, OrthoMode::inverse),
+INSTANTIATE_TEST_SUITE_P(BothModes, OrthoRenderModes,
+                         ::testing::Values(OrthoMode::raycast, OrthoMode::inverse),
                          [](const auto& info) { return to_string(info.param); });
 
 TEST(OrthoInverse, HeightTableFollowsATiltedMesh) {

@@ -2,8 +2,8 @@
 // (configs/test.yaml). Checks coverage after warm-up and that painted lines in the map are bright
 // in the orthoimage (map polylines sampled through the same BevCanvas). Skips when the
 // executables are not built (they are separate targets).
-#include <gtest/gtest.h>
 #include <fmt/format.h>
+#include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
 #include <filesystem>
@@ -43,8 +43,9 @@ TEST(OrthoStageEndToEnd, SimulatedLogIsCoveredAndShowsThePaint) {
   const fs::path log_dir = logs / log_id;
   ASSERT_TRUE(fs::is_directory(log_dir)) << log_id;
   for (const char* stage : {"tbv-ingest", "tbv-groundmesh", "tbv-ortho"}) {
-    const auto run = testing::run_command((bin / stage).string() + " --config " + config.string() + " --out " +
-                                          out.string() + " --threads 2 " + log_dir.string() + " 2>&1");
+    const auto run =
+        testing::run_command((bin / stage).string() + " --config " + config.string() + " --out " +
+                             out.string() + " --threads 2 " + log_dir.string() + " 2>&1");
     ASSERT_EQ(run.exit_code, 0) << stage << ":\n" << run.output;
   }
   const fs::path ortho = out / log_id / "ortho";
@@ -78,8 +79,8 @@ TEST(OrthoStageEndToEnd, SimulatedLogIsCoveredAndShowsThePaint) {
   double paint_sum = 0.0, all_sum = 0.0;
   int paint_n = 0, all_n = 0;
   for (const LaneSegment& lane : map.lane_segments)
-    for (const auto& [boundary, mark] : {std::pair{&lane.left_boundary, lane.left_mark},
-                                         std::pair{&lane.right_boundary, lane.right_mark}}) {
+    for (const auto& [boundary, mark] :
+         {std::pair{&lane.left_boundary, lane.left_mark}, std::pair{&lane.right_boundary, lane.right_mark}}) {
       if (mark != LaneMarkType::SolidWhite && mark != LaneMarkType::SolidYellow) continue;
       const Polyline3 samples = resample_by_arc_length(*boundary, 400);
       for (const Eigen::Vector3d& s : samples) {

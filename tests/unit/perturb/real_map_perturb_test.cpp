@@ -36,7 +36,9 @@ struct RealLog {
   std::vector<Frame> frames;
 };
 
-fs::path sample_log(const fs::path& data) { return data / "av2_sensor" / testing::kSampleLogId; }
+fs::path sample_log(const fs::path& data) {
+  return data / "av2_sensor" / testing::kSampleLogId;
+}
 
 fs::path map_file(const fs::path& log) {
   for (const auto& entry : fs::directory_iterator(log / "map")) {
@@ -51,7 +53,8 @@ std::vector<Frame> frames_every_5m(const PoseTable& poses) {
   std::vector<Frame> frames;
   for (std::size_t i = 0; i < poses.size(); ++i) {
     const Eigen::Vector2d xy = poses.poses()[i].translation().head<2>();
-    if (frames.empty() || (xy - frames.back().ego).norm() > 5.0) frames.push_back({poses.timestamps()[i], xy});
+    if (frames.empty() || (xy - frames.back().ego).norm() > 5.0)
+      frames.push_back({poses.timestamps()[i], xy});
   }
   return frames;
 }
@@ -79,7 +82,8 @@ std::vector<Perturbation> perturb(const RealLog& log, const Frame& f) {
 }
 
 bool edited(const Perturbation& p, std::int64_t lane, BoundarySide side) {
-  return std::find(p.edited_sides.begin(), p.edited_sides.end(), BoundaryRef{lane, side}) != p.edited_sides.end();
+  return std::find(p.edited_sides.begin(), p.edited_sides.end(), BoundaryRef{lane, side}) !=
+         p.edited_sides.end();
 }
 
 LaneMarkType mark(const LaneSegment& lane, BoundarySide side) {
@@ -87,7 +91,8 @@ LaneMarkType mark(const LaneSegment& lane, BoundarySide side) {
 }
 
 Polyline2 hull_of(const PedestrianCrossing& c) {
-  return convex_hull({c.edge1[0].head<2>(), c.edge1[1].head<2>(), c.edge2[0].head<2>(), c.edge2[1].head<2>()});
+  return convex_hull(
+      {c.edge1[0].head<2>(), c.edge1[1].head<2>(), c.edge2[0].head<2>(), c.edge2[1].head<2>()});
 }
 
 void check_delete_crosswalk(const LocalMap& base, const Perturbation& p) {
@@ -126,7 +131,8 @@ void check_insert_crosswalk(const LocalMap& base, const Perturbation& p) {
   const Eigen::Vector2d mid = 0.5 * (a + b);
   EXPECT_TRUE(std::any_of(base.lanes.begin(), base.lanes.end(),
                           [&](const LocalLane& l) { return point_in_polygon(mid, l.lane.polygon()); }));
-  for (const LocalCrossing& other : base.crossings) EXPECT_LT(convex_iou(hull_of(c), hull_of(other.crossing)), 0.05);
+  for (const LocalCrossing& other : base.crossings)
+    EXPECT_LT(convex_iou(hull_of(c), hull_of(other.crossing)), 0.05);
 }
 
 void check_retype(const LocalMap& base, const Perturbation& p, bool colour) {
@@ -209,13 +215,27 @@ TEST(RealMapPerturb, InvariantsOnEveryFrame) {
         EXPECT_FALSE(p.change_box.isEmpty());
       }
       switch (p.type) {
-        case ChangeType::DeleteCrosswalk: check_delete_crosswalk(base, p); break;
-        case ChangeType::InsertCrosswalk: check_insert_crosswalk(base, p); break;
-        case ChangeType::ChangeLaneMarkingColor: check_retype(base, p, true); break;
-        case ChangeType::ChangeLaneBoundaryDashSolid: check_retype(base, p, false); break;
-        case ChangeType::DeleteLaneMarking: check_delete_marking(base, p); break;
-        case ChangeType::AddBikeLane: check_bike_lane(base, p); break;
-        case ChangeType::NoChange: ADD_FAILURE(); break;
+        case ChangeType::DeleteCrosswalk:
+          check_delete_crosswalk(base, p);
+          break;
+        case ChangeType::InsertCrosswalk:
+          check_insert_crosswalk(base, p);
+          break;
+        case ChangeType::ChangeLaneMarkingColor:
+          check_retype(base, p, true);
+          break;
+        case ChangeType::ChangeLaneBoundaryDashSolid:
+          check_retype(base, p, false);
+          break;
+        case ChangeType::DeleteLaneMarking:
+          check_delete_marking(base, p);
+          break;
+        case ChangeType::AddBikeLane:
+          check_bike_lane(base, p);
+          break;
+        case ChangeType::NoChange:
+          ADD_FAILURE();
+          break;
       }
     }
   }
@@ -300,12 +320,14 @@ TEST(RealMapPerturb, WritesTheDocContactSheetOnRequest) {
   const LocalMap base = base_map(log, *chosen);
   const auto changes = perturb(log, *chosen);
   std::vector<cv::Mat> negatives;
-  for (const Perturbation& p : changes) negatives.push_back(p.ok ? rasterizer.render(p.map, canvas) : cv::Mat());
+  for (const Perturbation& p : changes)
+    negatives.push_back(p.ok ? rasterizer.render(p.map, canvas) : cv::Mat());
   const cv::Mat sheet = contact_sheet(rasterizer.render(base, canvas), changes, negatives, canvas, 400);
   const fs::path out = testing::source_dir() / "docs" / "images" / "perturb_contact_sheet_7fab2350.png";
   image::write_png(out, sheet, 9);
   EXPECT_LT(fs::file_size(out), 500u * 1024u);
-  std::cout << "wrote " << out << " (" << fs::file_size(out) << " bytes, frame " << chosen->timestamp_ns << ")\n";
+  std::cout << "wrote " << out << " (" << fs::file_size(out) << " bytes, frame " << chosen->timestamp_ns
+            << ")\n";
 }
 
 }  // namespace

@@ -1,11 +1,11 @@
 // The perturbations' own RNG: fixed streams, exact uniformity of the integer draws, the normal
 // transform's moments and the seed derivation.
+#include "perturb/rng.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
 #include <set>
-
-#include "perturb/rng.h"
 
 namespace tbv {
 namespace {

@@ -24,7 +24,9 @@ struct Road : ::testing::Test {
   PerturbOptions options;
 };
 
-TEST_F(Road, LocalMapHoldsAllNineLanes) { EXPECT_EQ(local.lanes.size(), 9u); }
+TEST_F(Road, LocalMapHoldsAllNineLanes) {
+  EXPECT_EQ(local.lanes.size(), 9u);
+}
 
 TEST_F(Road, SuccessorWalkFollowsTheChain) {
   PerturbRng rng(1);
@@ -44,8 +46,10 @@ TEST_F(Road, SuccessorWalkStopsWhenASuccessorIsOutsideTheLocalMap) {
 
 TEST_F(Road, SidePropagationSameDirectionUsesTheNeighboursOppositeSide) {
   const auto sides = propagated_sides(local, {11, 12}, BoundarySide::Right);
-  const std::vector<BoundaryRef> expected = {{11, BoundarySide::Right}, {21, BoundarySide::Left},
-                                             {12, BoundarySide::Right}, {22, BoundarySide::Left}};
+  const std::vector<BoundaryRef> expected = {{11, BoundarySide::Right},
+                                             {21, BoundarySide::Left},
+                                             {12, BoundarySide::Right},
+                                             {22, BoundarySide::Left}};
   EXPECT_EQ(sides, expected);
 }
 
@@ -97,7 +101,8 @@ TEST_F(Road, InsertedCrosswalksSpanTheRoadOrthogonallyAndMissTheRealOne) {
     EXPECT_LE(width, 4.0);
     EXPECT_NEAR(width, p.parameters.at("width_m").get<double>(), 1e-9);
     const auto hull = [](const PedestrianCrossing& x) {
-      return convex_hull({x.edge1[0].head<2>(), x.edge1[1].head<2>(), x.edge2[0].head<2>(), x.edge2[1].head<2>()});
+      return convex_hull(
+          {x.edge1[0].head<2>(), x.edge1[1].head<2>(), x.edge2[0].head<2>(), x.edge2[1].head<2>()});
     };
     EXPECT_LT(convex_iou(hull(c), hull(map.pedestrian_crossings[0])), 0.05);
     // The waypoint edge is on the fringe-free side of the ego: within 15 m (+ the 4 m width).
@@ -257,7 +262,8 @@ TEST_F(Road, SidecarSchema) {
 }
 
 TEST(PerturbOptions, ReadsAndValidatesTheSection) {
-  Config config = Config::from_yaml("perturb:\n  max_attempts: 7\n  bike_lane_style: reference_overlay\n", "t.yaml");
+  Config config =
+      Config::from_yaml("perturb:\n  max_attempts: 7\n  bike_lane_style: reference_overlay\n", "t.yaml");
   const PerturbOptions o = PerturbOptions::from_config(config);
   EXPECT_EQ(o.max_attempts, 7);
   EXPECT_EQ(o.bike_lane_style, BikeLaneStyle::ReferenceOverlay);

@@ -51,14 +51,14 @@ TEST(BevCanvas, KnownCityPointsLandOnKnownPixels) {
 
 TEST(BevCanvas, PixelCityRoundTrips) {
   const BevCanvas canvas(kEgo);
-  for (const Eigen::Vector2d& city : {Eigen::Vector2d(5160.123, 2430.987), Eigen::Vector2d(5190.0, 2400.5),
-                                     kEgo}) {
+  for (const Eigen::Vector2d& city :
+       {Eigen::Vector2d(5160.123, 2430.987), Eigen::Vector2d(5190.0, 2400.5), kEgo}) {
     const Eigen::Vector2d back = canvas.pixel_to_city(canvas.city_to_pixel(city));
     EXPECT_NEAR(back.x(), city.x(), 1e-9);
     EXPECT_NEAR(back.y(), city.y(), 1e-9);
   }
-  for (const Eigen::Vector2d& pixel : {Eigen::Vector2d(0, 0), Eigen::Vector2d(1234.25, 17.5),
-                                      Eigen::Vector2d(2000, 2000)}) {
+  for (const Eigen::Vector2d& pixel :
+       {Eigen::Vector2d(0, 0), Eigen::Vector2d(1234.25, 17.5), Eigen::Vector2d(2000, 2000)}) {
     const Eigen::Vector2d back = canvas.city_to_pixel(canvas.pixel_to_city(pixel));
     EXPECT_NEAR(back.x(), pixel.x(), 1e-7);
     EXPECT_NEAR(back.y(), pixel.y(), 1e-7);
@@ -73,8 +73,8 @@ TEST(BevCanvas, PixelCityRoundTrips) {
 
 TEST(BevCanvas, FramesACentimetreApartShiftByWholePixels) {
   const BevCanvas a(kEgo);
-  const BevCanvas b(kEgo + Eigen::Vector2d(0.01, 0.01));   // 258633.91 -> 258634; 120955.64 -> 120956
-  const BevCanvas c(kEgo + Eigen::Vector2d(-0.003, 0.002)); // same lattice point as a
+  const BevCanvas b(kEgo + Eigen::Vector2d(0.01, 0.01));     // 258633.91 -> 258634; 120955.64 -> 120956
+  const BevCanvas c(kEgo + Eigen::Vector2d(-0.003, 0.002));  // same lattice point as a
   const Eigen::Vector2d city(5171.2345678, 2421.9876543);
   const Eigen::Vector2d pa = a.city_to_pixel(city);
   const Eigen::Vector2d pb = b.city_to_pixel(city);
@@ -92,7 +92,8 @@ TEST(BevCanvas, FramesACentimetreApartShiftByWholePixels) {
 }
 
 TEST(BevCanvas, PixelCentresLieOnTheGlobalTwoCentimetreLattice) {
-  for (const Eigen::Vector2d& ego : {kEgo, Eigen::Vector2d(123.4567, -98.7654), Eigen::Vector2d(0.011, 0.009)}) {
+  for (const Eigen::Vector2d& ego :
+       {kEgo, Eigen::Vector2d(123.4567, -98.7654), Eigen::Vector2d(0.011, 0.009)}) {
     const BevCanvas canvas(ego);
     for (const auto& [col, row] : {std::pair{0, 0}, std::pair{1000, 1000}, std::pair{1999, 7}}) {
       const Eigen::Vector2d city = canvas.pixel_centre_to_city(col, row) / 0.02;
@@ -154,7 +155,8 @@ TEST(BevCanvas, RejectsInvalidSpecs) {
 
 TEST(BevCanvas, SpecFromConfig) {
   const Config config = Config::from_yaml(
-      "bev:\n  resolution_m_per_px: 0.05\n  half_extent_m: 10.0\nrasterize:\n  reference_window_offset: true\n",
+      "bev:\n  resolution_m_per_px: 0.05\n  half_extent_m: 10.0\nrasterize:\n  reference_window_offset: "
+      "true\n",
       "test.yaml");
   const BevCanvasSpec spec = BevCanvasSpec::from_config(config);
   EXPECT_DOUBLE_EQ(spec.resolution_m_per_px, 0.05);

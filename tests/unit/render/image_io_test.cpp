@@ -1,7 +1,6 @@
 #include "formats/image_io.h"
 
 #include <gtest/gtest.h>
-
 #include <opencv2/imgcodecs.hpp>
 
 #include "core/error.h"
@@ -32,8 +31,9 @@ TEST(ImageIo, PngRoundTripsRgbExactlyAndStoresRgbOrder) {
   }
   // OpenCV itself reads BGR: the red channel of our RGB pixel must come back in its slot 2.
   const std::string bytes = image::encode_png(rgb);
-  const cv::Mat bgr = cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8UC1,
-                                           const_cast<char*>(bytes.data())), cv::IMREAD_UNCHANGED);
+  const cv::Mat bgr =
+      cv::imdecode(cv::Mat(1, static_cast<int>(bytes.size()), CV_8UC1, const_cast<char*>(bytes.data())),
+                   cv::IMREAD_UNCHANGED);
   EXPECT_EQ(bgr.at<cv::Vec3b>(10, 20), cv::Vec3b(77, 50, 60));
 }
 

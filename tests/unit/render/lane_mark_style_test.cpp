@@ -32,7 +32,8 @@ TEST(LaneMarkStyle, DoubleMarksHaveTwoOffsetStrokes) {
   for (const T type : {T::DoubleSolidWhite, T::DoubleSolidYellow})
     EXPECT_EQ(mark_strokes(type, BoundarySide::Right), (std::vector<MarkStroke>{{kSolid, +1}, {kSolid, -1}}));
   for (const T type : {T::DoubleDashWhite, T::DoubleDashYellow})
-    EXPECT_EQ(mark_strokes(type, BoundarySide::Left), (std::vector<MarkStroke>{{kDashed, +1}, {kDashed, -1}}));
+    EXPECT_EQ(mark_strokes(type, BoundarySide::Left),
+              (std::vector<MarkStroke>{{kDashed, +1}, {kDashed, -1}}));
 }
 
 TEST(LaneMarkStyle, MixedMarksPutTheFirstNamedPatternOnTheLaneSide) {

@@ -16,17 +16,25 @@ namespace {
 const Eigen::Vector2d kCentre(1000.0, 2000.0);
 constexpr double kRes = 0.02;
 
-double row_of(double y) { return 1000.0 - (y - kCentre.y()) / kRes; }
-int col_of(double x) { return static_cast<int>(std::lround(1000.0 + (x - kCentre.x()) / kRes)); }
+double row_of(double y) {
+  return 1000.0 - (y - kCentre.y()) / kRes;
+}
+int col_of(double x) {
+  return static_cast<int>(std::lround(1000.0 + (x - kCentre.x()) / kRes));
+}
 
 cv::Vec3b at_city(const cv::Mat& image, const BevCanvas& canvas, double x, double y) {
   const cv::Point p = BevCanvas::pixel_index(canvas.city_to_pixel({x, y}));
   return image.at<cv::Vec3b>(p);
 }
 
-cv::Vec3b rgb(Rgb c) { return {c.r, c.g, c.b}; }
+cv::Vec3b rgb(Rgb c) {
+  return {c.r, c.g, c.b};
+}
 
-Polyline3 horizontal(double y, double x0, double x1) { return {{x0, y, 0.0}, {x1, y, 0.0}}; }
+Polyline3 horizontal(double y, double x0, double x1) {
+  return {{x0, y, 0.0}, {x1, y, 0.0}};
+}
 
 LaneSegment lane(std::int64_t id, double y_right, double y_left, double x0, double x1,
                  LaneMarkType right_mark, LaneMarkType left_mark) {
@@ -47,7 +55,9 @@ std::unique_ptr<BevPainter> painter_of(cv::Mat& image, const BevCanvas& canvas) 
   return std::make_unique<BevPainter>(image, canvas);
 }
 
-cv::Mat black(const BevCanvas& canvas) { return cv::Mat(canvas.cv_size(), CV_8UC3, cv::Scalar::all(0)); }
+cv::Mat black(const BevCanvas& canvas) {
+  return cv::Mat(canvas.cv_size(), CV_8UC3, cv::Scalar::all(0));
+}
 
 // The red channel down one column between two rows.
 std::vector<double> column_profile(const cv::Mat& image, int col, int row0, int row1) {
@@ -91,8 +101,8 @@ TEST(MapRasterizer, SolidWhiteLineIsSixPixelsWideAtItsRow) {
   const BevCanvas canvas(kCentre);
   const MapRasterizer rasterizer;
   cv::Mat image = black(canvas);
-  ASSERT_EQ(rasterizer.draw_boundary(*painter_of(image, canvas), horizontal(2000.5, 985, 1015), LaneMarkType::SolidWhite,
-                                     BoundarySide::Right),
+  ASSERT_EQ(rasterizer.draw_boundary(*painter_of(image, canvas), horizontal(2000.5, 985, 1015),
+                                     LaneMarkType::SolidWhite, BoundarySide::Right),
             1);
   ASSERT_DOUBLE_EQ(row_of(2000.5), 975.0);
   const auto profile = column_profile(image, 1000, 960, 990);
@@ -110,7 +120,8 @@ TEST(MapRasterizer, LinesAreSubPixelAccurateAndAntiAliased) {
   for (const double frac : {0.25, 0.5, 0.8}) {
     cv::Mat image = black(canvas);
     const double y = 2000.5 - frac * kRes;  // row 975 + frac
-    rasterizer.draw_boundary(*painter_of(image, canvas), horizontal(y, 985, 1015), LaneMarkType::SolidWhite, BoundarySide::Left);
+    rasterizer.draw_boundary(*painter_of(image, canvas), horizontal(y, 985, 1015), LaneMarkType::SolidWhite,
+                             BoundarySide::Left);
     const auto profile = column_profile(image, 1000, 960, 990);
     const LineMeasure m = measure(profile, 960);
     EXPECT_NEAR(m.centre, 975.0 + frac, 0.15) << frac;
@@ -129,8 +140,8 @@ TEST(MapRasterizer, LinesAreSubPixelAccurateAndAntiAliased) {
 TEST(MapRasterizer, DashedLineIsHalfOnOverItsLength) {
   const BevCanvas canvas(kCentre);
   cv::Mat image = black(canvas);
-  MapRasterizer().draw_boundary(*painter_of(image, canvas), horizontal(2000.5, 985, 1015), LaneMarkType::DashedWhite,
-                                BoundarySide::Right);
+  MapRasterizer().draw_boundary(*painter_of(image, canvas), horizontal(2000.5, 985, 1015),
+                                LaneMarkType::DashedWhite, BoundarySide::Right);
   // 30 m: 30 pieces of 1 m, 15 dashes; the painted length of each (caps included) is 1 m.
   const auto [duty, runs] = duty_and_runs(image, 975, col_of(985), col_of(1015));
   EXPECT_NEAR(duty, 0.5, 0.05);
@@ -144,8 +155,8 @@ TEST(MapRasterizer, DashedLineIsHalfOnOverItsLength) {
 TEST(MapRasterizer, DoubleLinesAreTwelvePixelsAtPlusMinusSevenPointSix) {
   const BevCanvas canvas(kCentre);
   cv::Mat image = black(canvas);
-  MapRasterizer().draw_boundary(*painter_of(image, canvas), horizontal(2000.5, 985, 1015), LaneMarkType::DoubleSolidYellow,
-                                BoundarySide::Right);
+  MapRasterizer().draw_boundary(*painter_of(image, canvas), horizontal(2000.5, 985, 1015),
+                                LaneMarkType::DoubleSolidYellow, BoundarySide::Right);
   const LineMeasure upper = measure(column_profile(image, 1000, 950, 974), 950);
   const LineMeasure lower = measure(column_profile(image, 1000, 976, 1000), 976);
   EXPECT_NEAR(upper.centre, 975.0 - 7.6, 0.2);
@@ -164,20 +175,20 @@ TEST(MapRasterizer, SolidDashPutsTheSolidLineOnTheLaneSide) {
   const int c0 = col_of(986), c1 = col_of(1014);
   // On a right boundary heading +x the lane is to the left (up in the image, row 967).
   cv::Mat right = black(canvas);
-  MapRasterizer().draw_boundary(*painter_of(right, canvas), horizontal(2000.5, 985, 1015), LaneMarkType::SolidDashWhite,
-                                BoundarySide::Right);
+  MapRasterizer().draw_boundary(*painter_of(right, canvas), horizontal(2000.5, 985, 1015),
+                                LaneMarkType::SolidDashWhite, BoundarySide::Right);
   EXPECT_NEAR(duty_and_runs(right, 967, c0, c1).first, 1.0, 1e-9);
   EXPECT_NEAR(duty_and_runs(right, 983, c0, c1).first, 0.5, 0.05);
   // On a left boundary the lane is to the right (down, row 983).
   cv::Mat left = black(canvas);
-  MapRasterizer().draw_boundary(*painter_of(left, canvas), horizontal(2000.5, 985, 1015), LaneMarkType::SolidDashWhite,
-                                BoundarySide::Left);
+  MapRasterizer().draw_boundary(*painter_of(left, canvas), horizontal(2000.5, 985, 1015),
+                                LaneMarkType::SolidDashWhite, BoundarySide::Left);
   EXPECT_NEAR(duty_and_runs(left, 983, c0, c1).first, 1.0, 1e-9);
   EXPECT_NEAR(duty_and_runs(left, 967, c0, c1).first, 0.5, 0.05);
   // DASH_SOLID_WHITE is drawn (mirror of SOLID_DASH_WHITE), not rejected.
   cv::Mat mirrored = black(canvas);
-  MapRasterizer().draw_boundary(*painter_of(mirrored, canvas), horizontal(2000.5, 985, 1015), LaneMarkType::DashSolidWhite,
-                                BoundarySide::Right);
+  MapRasterizer().draw_boundary(*painter_of(mirrored, canvas), horizontal(2000.5, 985, 1015),
+                                LaneMarkType::DashSolidWhite, BoundarySide::Right);
   EXPECT_NEAR(duty_and_runs(mirrored, 983, c0, c1).first, 1.0, 1e-9);
   EXPECT_NEAR(duty_and_runs(mirrored, 967, c0, c1).first, 0.5, 0.05);
 }
@@ -233,10 +244,12 @@ TEST(MapRasterizer, EntitiesOutsideTheWindowLeaveTheCanvasUntouched) {
   VectorMap map;
   // East of the window (x > 1020.01) by more than a stroke half-width (the 25 px stop line
   // reaches 0.25 m west of x = 1021), all layers.
-  LaneSegment east = lane(1, 2000.0, 2003.5, 1021.0, 1050.0, LaneMarkType::DoubleSolidYellow, LaneMarkType::SolidWhite);
+  LaneSegment east =
+      lane(1, 2000.0, 2003.5, 1021.0, 1050.0, LaneMarkType::DoubleSolidYellow, LaneMarkType::SolidWhite);
   east.is_intersection = true;
   map.lane_segments.push_back(east);
-  map.lane_segments.push_back(lane(2, 1900.0, 1903.5, 900.0, 1100.0, LaneMarkType::SolidWhite, LaneMarkType::DashedWhite));
+  map.lane_segments.push_back(
+      lane(2, 1900.0, 1903.5, 900.0, 1100.0, LaneMarkType::SolidWhite, LaneMarkType::DashedWhite));
   DrivableArea area;
   area.boundary = {{1021, 1990, 0}, {1030, 1990, 0}, {1030, 2010, 0}, {1021, 2010, 0}};
   map.drivable_areas.push_back(area);
@@ -247,7 +260,9 @@ TEST(MapRasterizer, EntitiesOutsideTheWindowLeaveTheCanvasUntouched) {
   RasterStats stats;
   const cv::Mat image = MapRasterizer().render(map, canvas, {}, &stats);
   EXPECT_EQ(cv::countNonZero(image.reshape(1)), 0);
-  EXPECT_EQ(stats.drivable_areas + stats.lane_polygons + stats.boundary_strokes + stats.stop_lines + stats.crosswalks, 0);
+  EXPECT_EQ(stats.drivable_areas + stats.lane_polygons + stats.boundary_strokes + stats.stop_lines +
+                stats.crosswalks,
+            0);
 }
 
 TEST(MapRasterizer, HugeCoordinatesAreClippedNotOverflowed) {
@@ -310,8 +325,10 @@ TEST(MapRasterizer, LaterLanesWinAndFlagsHideBoundaries) {
   const BevCanvas canvas(kCentre);
   VectorMap map;
   // Two lanes sharing the boundary y = 2000: lane 1's left copy (yellow), lane 2's right (white).
-  map.lane_segments.push_back(lane(1, 1996.5, 2000.0, 990, 1010, LaneMarkType::SolidWhite, LaneMarkType::SolidYellow));
-  map.lane_segments.push_back(lane(2, 2000.0, 2003.5, 990, 1010, LaneMarkType::SolidWhite, LaneMarkType::DashedWhite));
+  map.lane_segments.push_back(
+      lane(1, 1996.5, 2000.0, 990, 1010, LaneMarkType::SolidWhite, LaneMarkType::SolidYellow));
+  map.lane_segments.push_back(
+      lane(2, 2000.0, 2003.5, 990, 1010, LaneMarkType::SolidWhite, LaneMarkType::DashedWhite));
   const cv::Mat both = MapRasterizer().render(map, canvas);
   EXPECT_EQ(at_city(both, canvas, 1000, 2000), rgb(bev_colour::kWhite));
   const RenderFlags hide{{2, LaneRenderFlags{true, false}}, {1, LaneRenderFlags{false, true}}};
@@ -345,14 +362,15 @@ TEST(MapRasterizer, EveryMarkTypeRendersInItsColour) {
 TEST(MapRasterizer, HardEdgeModeUsesOnlyPaletteColours) {
   const BevCanvas canvas(kCentre);
   VectorMap map;
-  map.lane_segments.push_back(lane(5, 2000.37, 2004.11, 985.3, 1015.7, LaneMarkType::DashedYellow, LaneMarkType::None));
+  map.lane_segments.push_back(
+      lane(5, 2000.37, 2004.11, 985.3, 1015.7, LaneMarkType::DashedYellow, LaneMarkType::None));
   MapRasterOptions options;
   options.anti_alias = false;
   const cv::Mat image = MapRasterizer(options).render(map, canvas);
   for (int r = 700; r < 1000; ++r) {
     const cv::Vec3b v = image.at<cv::Vec3b>(r, 1000);
-    EXPECT_TRUE(v == cv::Vec3b(0, 0, 0) || v == rgb(bev_colour::kLanePolygon) || v == rgb(bev_colour::kYellow) ||
-                v == rgb(bev_colour::kRed))
+    EXPECT_TRUE(v == cv::Vec3b(0, 0, 0) || v == rgb(bev_colour::kLanePolygon) ||
+                v == rgb(bev_colour::kYellow) || v == rgb(bev_colour::kRed))
         << r;
   }
 }
@@ -360,7 +378,8 @@ TEST(MapRasterizer, HardEdgeModeUsesOnlyPaletteColours) {
 TEST(MapRasterizer, RendersALocalMapWithItsFlags) {
   const BevCanvas canvas(kCentre);
   VectorMap map;
-  map.lane_segments.push_back(lane(1, 1996.5, 2000.0, 990, 1010, LaneMarkType::SolidWhite, LaneMarkType::SolidYellow));
+  map.lane_segments.push_back(
+      lane(1, 1996.5, 2000.0, 990, 1010, LaneMarkType::SolidWhite, LaneMarkType::SolidYellow));
   map.reindex();
   LocalMap local = LocalMap::build(map, kCentre);
   ASSERT_EQ(local.lanes.size(), 1u);
@@ -373,8 +392,8 @@ TEST(MapRasterizer, RendersALocalMapWithItsFlags) {
 TEST(MapRasterizer, RenderingIsDeterministic) {
   const BevCanvas canvas(kCentre + Eigen::Vector2d(0.3, -0.7));
   VectorMap map;
-  map.lane_segments.push_back(lane(1, 1996.51, 2000.03, 990.1, 1010.9, LaneMarkType::DoubleDashWhite,
-                                   LaneMarkType::SolidDashYellow));
+  map.lane_segments.push_back(
+      lane(1, 1996.51, 2000.03, 990.1, 1010.9, LaneMarkType::DoubleDashWhite, LaneMarkType::SolidDashYellow));
   const cv::Mat a = MapRasterizer().render(map, canvas);
   const cv::Mat b = MapRasterizer().render(map, canvas);
   EXPECT_EQ(cv::norm(a, b, cv::NORM_INF), 0.0);
@@ -388,7 +407,8 @@ TEST(MapRasterizer, OptionsFromConfig) {
   EXPECT_FALSE(o.draw_stop_lines);
   EXPECT_DOUBLE_EQ(o.dash_length_m, 3.0);
   EXPECT_DOUBLE_EQ(o.double_line_offset_m, 0.152);  // default kept
-  EXPECT_THROW(MapRasterOptions::from_config(Config::from_yaml("rasterize:\n  dash_gap_m: 0\n", "bad.yaml")), Error);
+  EXPECT_THROW(MapRasterOptions::from_config(Config::from_yaml("rasterize:\n  dash_gap_m: 0\n", "bad.yaml")),
+               Error);
 }
 
 TEST(MapRasterizer, RejectsAWrongTargetImage) {

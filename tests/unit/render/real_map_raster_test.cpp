@@ -1,6 +1,5 @@
 // The map raster of the real sample log 7fab2350 (Pittsburgh) around its first pose.
 #include <gtest/gtest.h>
-
 #include <opencv2/imgproc.hpp>
 
 #include <cstdlib>

@@ -1,12 +1,11 @@
 // The corner-alignment helper of the ego-view accuracy (sim/ego_accuracy.h) on synthetic masks
 // with known sub-pixel shifts.
-#include <gtest/gtest.h>
+#include "sim/ego_accuracy.h"
 
+#include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
 #include <cmath>
-
-#include "sim/ego_accuracy.h"
 
 namespace tbv {
 namespace {
@@ -49,7 +48,8 @@ TEST(EgoAccuracyAlignMasks, IgnoresPixelsOutsideCare) {
   const cv::Mat truth = corner_mask(kWindow, 30.0, 30.0);
   cv::Mat rendered = corner_mask(kWindow + 2 * kSearch, 30.0 + kSearch + 2.5, 30.0 + kSearch);
   // A white line crossing the rendered window (crosswalk-coloured) outside the corner, masked out.
-  cv::line(rendered, cv::Point(0, 10 + kSearch), cv::Point(kWindow + 2 * kSearch - 1, 10 + kSearch), cv::Scalar(255), 3);
+  cv::line(rendered, cv::Point(0, 10 + kSearch), cv::Point(kWindow + 2 * kSearch - 1, 10 + kSearch),
+           cv::Scalar(255), 3);
   cv::Mat care(kWindow, kWindow, CV_8U, cv::Scalar(255));
   care.rowRange(0, 20).setTo(0);
   const MaskShift s = align_masks(rendered, truth, care, kSearch, 1.5);

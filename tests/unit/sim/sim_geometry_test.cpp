@@ -46,9 +46,11 @@ TEST(SimCamera, PaintedSquareCentroidLandsOnItsPinholeProjection) {
   const Eigen::Vector3d centre_city = pose * Eigen::Vector3d(11.0, 1.2, -0.33);
   PaintSet paint;
   const double h = 0.15;
-  paint.polygons.push_back({{centre_city.head<2>() + Eigen::Vector2d(-h, -h), centre_city.head<2>() + Eigen::Vector2d(h, -h),
-                             centre_city.head<2>() + Eigen::Vector2d(h, h), centre_city.head<2>() + Eigen::Vector2d(-h, h)},
-                            Rgb(255, 255, 255), "test"});
+  paint.polygons.push_back(
+      {{centre_city.head<2>() + Eigen::Vector2d(-h, -h), centre_city.head<2>() + Eigen::Vector2d(h, -h),
+        centre_city.head<2>() + Eigen::Vector2d(h, h), centre_city.head<2>() + Eigen::Vector2d(-h, h)},
+       Rgb(255, 255, 255),
+       "test"});
   TextureParams tp;
   tp.noise_amplitude = 0;
   tp.asphalt = tp.grass = tp.sidewalk = tp.kerb = Rgb(0, 0, 0);
@@ -204,7 +206,8 @@ TEST(SimLidar, FlatGroundRangesMatchTheBeamGeometry) {
   const double sensor_h = 0.33 + 1.64;
   int expected_beams = 0;
   for (double el : rig.lidars[0].elevations_deg)
-    if (el < 0 && sensor_h / std::tan(-el * M_PI / 180) / std::cos(el * M_PI / 180) <= o.max_range_m) ++expected_beams;
+    if (el < 0 && sensor_h / std::tan(-el * M_PI / 180) / std::cos(el * M_PI / 180) <= o.max_range_m)
+      ++expected_beams;
   ASSERT_EQ(pts.size(), static_cast<std::size_t>(36 * expected_beams));
   for (const auto& p : pts) {
     EXPECT_NEAR(p.z, -0.33, 1e-3);
@@ -225,7 +228,8 @@ TEST(SimCamera, SensorNoiseHasTheConfiguredSigmaAndFollowsTheSeed) {
   cam.fx = cam.fy = 200;
   cam.cx = 160;
   cam.cy = 120;
-  cam.ego_SE3_cam = SE3(Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix(), Eigen::Vector3d::Zero());
+  cam.ego_SE3_cam =
+      SE3(Eigen::AngleAxisd(-M_PI / 2, Eigen::Vector3d::UnitX()).toRotationMatrix(), Eigen::Vector3d::Zero());
   CameraRenderOptions o;
   o.sky_horizon = o.sky_zenith = Rgb(100, 100, 100);
   o.gain_jitter = 0;
@@ -250,7 +254,8 @@ TEST(SimCamera, SensorNoiseHasTheConfiguredSigmaAndFollowsTheSeed) {
   cv::Mat f;
   a.reshape(1).convertTo(f, CV_64F);
   f -= 100.0;
-  const cv::Mat left = f.colRange(0, f.cols - 3), right = f.colRange(3, f.cols), next_channel = f.colRange(1, f.cols - 2);
+  const cv::Mat left = f.colRange(0, f.cols - 3), right = f.colRange(3, f.cols),
+                next_channel = f.colRange(1, f.cols - 2);
   const double var = f.dot(f) / static_cast<double>(f.total());
   EXPECT_LT(std::abs(left.dot(right) / static_cast<double>(left.total()) / var), 0.03);
   EXPECT_LT(std::abs(left.dot(next_channel) / static_cast<double>(left.total()) / var), 0.03);
@@ -271,8 +276,12 @@ TEST(SimRig, TbvSizesRowsAndTimingPhases) {
     // Optical axis yaw: the third rotation column.
     const Eigen::Vector3d d = c.ego_SE3_cam.rotation().col(2);
     const double yaw = std::atan2(d.y(), d.x()) * 180 / M_PI;
-    if (c.name == "ring_side_left") { EXPECT_NEAR(yaw, 99.2, 0.01); }
-    if (c.name == "ring_rear_right") { EXPECT_NEAR(yaw, -152.8, 0.01); }
+    if (c.name == "ring_side_left") {
+      EXPECT_NEAR(yaw, 99.2, 0.01);
+    }
+    if (c.name == "ring_rear_right") {
+      EXPECT_NEAR(yaw, -152.8, 0.01);
+    }
   }
   const auto s = make_schedule(315966000000000000, 1.0, rig, 20.0, 10.0, 5);
   EXPECT_EQ(s.lidar.size(), 10u);

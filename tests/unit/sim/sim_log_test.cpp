@@ -63,9 +63,10 @@ ReadBack read_back(const fs::path& log) {
   const auto p = feather::Table::read_file(log / "city_SE3_egovehicle.feather");
   const auto ts = p.values<std::int64_t>("timestamp_ns");
   for (std::size_t i = 0; i < ts.size(); ++i)
-    rb.poses[ts[i]] = SE3::from_quaternion(p.values<double>("qw")[i], p.values<double>("qx")[i], p.values<double>("qy")[i],
-                                           p.values<double>("qz")[i], p.values<double>("tx_m")[i], p.values<double>("ty_m")[i],
-                                           p.values<double>("tz_m")[i]);
+    rb.poses[ts[i]] =
+        SE3::from_quaternion(p.values<double>("qw")[i], p.values<double>("qx")[i], p.values<double>("qy")[i],
+                             p.values<double>("qz")[i], p.values<double>("tx_m")[i],
+                             p.values<double>("ty_m")[i], p.values<double>("tz_m")[i]);
   const auto intr = feather::Table::read_file(log / "calibration" / "intrinsics.feather");
   const auto extr = feather::Table::read_file(log / "calibration" / "egovehicle_SE3_sensor.feather");
   const auto names = intr.strings("sensor_name");
@@ -79,9 +80,11 @@ ReadBack read_back(const fs::path& log) {
     c.cy = intr.values<double>("cy_px")[i];
     c.width = intr.values<std::uint16_t>("width_px")[i];
     c.height = intr.values<std::uint16_t>("height_px")[i];
-    const std::size_t j = static_cast<std::size_t>(std::find(enames.begin(), enames.end(), c.name) - enames.begin());
-    c.ego_SE3_cam = SE3::from_quaternion(extr.values<double>("qw")[j], extr.values<double>("qx")[j], extr.values<double>("qy")[j],
-                                         extr.values<double>("qz")[j], extr.values<double>("tx_m")[j], extr.values<double>("ty_m")[j],
+    const std::size_t j =
+        static_cast<std::size_t>(std::find(enames.begin(), enames.end(), c.name) - enames.begin());
+    c.ego_SE3_cam = SE3::from_quaternion(extr.values<double>("qw")[j], extr.values<double>("qx")[j],
+                                         extr.values<double>("qy")[j], extr.values<double>("qz")[j],
+                                         extr.values<double>("tx_m")[j], extr.values<double>("ty_m")[j],
                                          extr.values<double>("tz_m")[j]);
     rb.cameras[c.name] = c;
   }
@@ -115,13 +118,15 @@ TEST_F(SmallLog, HasExactlyTheTbvLayout) {
   const fs::path log = result_->log_dir;
   EXPECT_EQ(result_->log_id.size(), 32u + 10u);
   EXPECT_TRUE(result_->log_id.ends_with("__Sim_2026"));
-  EXPECT_EQ(names_in(log), (std::set<std::string>{"calibration", "city_SE3_egovehicle.feather", "map", "sensors"}));
+  EXPECT_EQ(names_in(log),
+            (std::set<std::string>{"calibration", "city_SE3_egovehicle.feather", "map", "sensors"}));
   EXPECT_EQ(names_in(log / "sensors"), (std::set<std::string>{"cameras", "lidar"}));
-  EXPECT_EQ(names_in(log / "calibration"), (std::set<std::string>{"egovehicle_SE3_sensor.feather", "intrinsics.feather"}));
+  EXPECT_EQ(names_in(log / "calibration"),
+            (std::set<std::string>{"egovehicle_SE3_sensor.feather", "intrinsics.feather"}));
   const std::string id = result_->log_id;
-  EXPECT_EQ(names_in(log / "map"), (std::set<std::string>{"log_map_archive_" + id + "____PIT_city_00000.json",
-                                                          id + "_ground_height_surface____PIT.npy",
-                                                          id + "___img_Sim2_city.json"}));
+  EXPECT_EQ(names_in(log / "map"),
+            (std::set<std::string>{"log_map_archive_" + id + "____PIT_city_00000.json",
+                                   id + "_ground_height_surface____PIT.npy", id + "___img_Sim2_city.json"}));
   const auto cams = names_in(log / "sensors" / "cameras");
   EXPECT_EQ(cams, std::set<std::string>(tbv_camera_order().begin(), tbv_camera_order().end()));
   EXPECT_TRUE(fs::exists(result_->truth_dir / "truth.json"));
@@ -158,7 +163,8 @@ TEST_F(SmallLog, ReadsBackThroughTheProjectReaders) {
   EXPECT_DOUBLE_EQ(intr.values<double>("cx_px")[0], procedural_rig().cameras[0].cx);
   EXPECT_EQ(feather::Table::read_file(log / "calibration" / "egovehicle_SE3_sensor.feather").num_rows(), 9u);
   // LiDAR: TbV columns only, float16 coordinates.
-  const auto sweep = feather::Table::read_file(log / "sensors" / "lidar" / (std::to_string(sweeps[0]) + ".feather"));
+  const auto sweep =
+      feather::Table::read_file(log / "sensors" / "lidar" / (std::to_string(sweeps[0]) + ".feather"));
   EXPECT_EQ(sweep.column("x").type(), feather::Type::Float16);
   EXPECT_EQ(sweep.column("intensity").type(), feather::Type::UInt8);
   EXPECT_EQ(sweep.column("laser_number").type(), feather::Type::UInt8);
@@ -167,7 +173,8 @@ TEST_F(SmallLog, ReadsBackThroughTheProjectReaders) {
   for (auto l : sweep.values<std::uint8_t>("laser_number")) EXPECT_LT(l, 64);
   // Map and ground raster: the pose sits 0.33 m above the raster, truncation lookup.
   const std::string id = result_->log_id;
-  const VectorMap map = VectorMap::load_file(log / "map" / ("log_map_archive_" + id + "____PIT_city_00000.json"));
+  const VectorMap map =
+      VectorMap::load_file(log / "map" / ("log_map_archive_" + id + "____PIT_city_00000.json"));
   EXPECT_GT(map.lane_segments.size(), 60u);
   EXPECT_EQ(map.pedestrian_crossings.size(), 4u);
   const auto arr = npy::read_file(log / "map" / (id + "_ground_height_surface____PIT.npy"));
@@ -175,11 +182,14 @@ TEST_F(SmallLog, ReadsBackThroughTheProjectReaders) {
   const GroundRaster raster = GroundRaster::load(log / "map" / (id + "_ground_height_surface____PIT.npy"),
                                                  log / "map" / (id + "___img_Sim2_city.json"));
   EXPECT_NEAR(raster.city_to_raster().scale(), 10.0 / 3.0, 1e-12);
-  const auto tx = poses.values<double>("tx_m"), ty = poses.values<double>("ty_m"), tz = poses.values<double>("tz_m");
-  for (std::size_t i = 0; i < ts.size(); i += 10) EXPECT_NEAR(tz[i] - raster.height_at(tx[i], ty[i]), 0.33, 0.06);
+  const auto tx = poses.values<double>("tx_m"), ty = poses.values<double>("ty_m"),
+             tz = poses.values<double>("tz_m");
+  for (std::size_t i = 0; i < ts.size(); i += 10)
+    EXPECT_NEAR(tz[i] - raster.height_at(tx[i], ty[i]), 0.33, 0.06);
   // JPEG sizes.
   const auto front = stamps(log / "sensors" / "cameras" / "ring_front_center");
-  const cv::Mat img = image::read_jpeg(log / "sensors" / "cameras" / "ring_front_center" / (std::to_string(front[0]) + ".jpg"));
+  const cv::Mat img = image::read_jpeg(log / "sensors" / "cameras" / "ring_front_center" /
+                                       (std::to_string(front[0]) + ".jpg"));
   EXPECT_EQ(img.cols, 1550);
   EXPECT_EQ(img.rows, 2048);
 }
@@ -187,12 +197,15 @@ TEST_F(SmallLog, ReadsBackThroughTheProjectReaders) {
 TEST_F(SmallLog, PaintedMapFeaturesProjectOntoPaintInTheImages) {
   const fs::path log = result_->log_dir;
   const ReadBack rb = read_back(log);
-  const VectorMap map = VectorMap::load_file(log / "map" / ("log_map_archive_" + result_->log_id + "____PIT_city_00000.json"));
+  const VectorMap map =
+      VectorMap::load_file(log / "map" / ("log_map_archive_" + result_->log_id + "____PIT_city_00000.json"));
   const TextureParams tp;
   const std::string id = result_->log_id;
   const GroundRaster raster = GroundRaster::load(log / "map" / (id + "_ground_height_surface____PIT.npy"),
                                                  log / "map" / (id + "___img_Sim2_city.json"));
-  auto on_ground = [&](const Eigen::Vector2d& q) { return Eigen::Vector3d(q.x(), q.y(), raster.height_bilinear(q.x(), q.y())); };
+  auto on_ground = [&](const Eigen::Vector2d& q) {
+    return Eigen::Vector3d(q.x(), q.y(), raster.height_bilinear(q.x(), q.y()));
+  };
   // Paint: crosswalk bar centres and dash centres. Asphalt: dash-gap centres.
   // Each sample point carries the radius (m) around it that is known to be paint / asphalt.
   std::vector<std::pair<Eigen::Vector3d, double>> paint_pts, asphalt_pts;
@@ -218,19 +231,22 @@ TEST_F(SmallLog, PaintedMapFeaturesProjectOntoPaintInTheImages) {
     const std::int64_t t = imgs[imgs.size() / 2];
     const cv::Mat img = image::read_jpeg(log / "sensors" / "cameras" / name / (std::to_string(t) + ".jpg"));
     cv::Mat body = cv::Mat::zeros(img.rows, img.cols, CV_8U);
-    if (auto poly = ego_body_polygon(cam); !poly.empty()) cv::fillPoly(body, std::vector<std::vector<cv::Point>>{poly}, 255);
+    if (auto poly = ego_body_polygon(cam); !poly.empty())
+      cv::fillPoly(body, std::vector<std::vector<cv::Point>>{poly}, 255);
     const SE3 ego_SE3_city = rb.poses.at(t).inverse();
     auto sample = [&](const std::pair<Eigen::Vector3d, double>& feature, double& mean) {
       const auto& [p, radius] = feature;
       const Eigen::Vector3d pe = ego_SE3_city * p;
       if (pe.head<2>().norm() > 30.0) return false;
       double u, v;
-      if (!cam.project_ego(pe, u, v) || u < 4 || v < 4 || u > cam.width - 5 || v > cam.height - 5) return false;
+      if (!cam.project_ego(pe, u, v) || u < 4 || v < 4 || u > cam.width - 5 || v > cam.height - 5)
+        return false;
       // Only where the known-colour disc covers the 3x3 window with a 1 px JPEG margin.
       for (int k = 0; k < 16; ++k) {
         const double a = k * M_PI / 8;
         double ur, vr;
-        if (!cam.project_ego(ego_SE3_city * (p + radius * Eigen::Vector3d(std::cos(a), std::sin(a), 0)), ur, vr) ||
+        if (!cam.project_ego(ego_SE3_city * (p + radius * Eigen::Vector3d(std::cos(a), std::sin(a), 0)), ur,
+                             vr) ||
             std::hypot(ur - u, vr - v) < 2.5)
           return false;
       }
@@ -244,13 +260,16 @@ TEST_F(SmallLog, PaintedMapFeaturesProjectOntoPaintInTheImages) {
       if (sample(p, m)) {
         ++paint_n;
         paint_ok += m > 170;
-        if (m <= 170) misses += fmt::format(" paint {} ({:.2f},{:.2f}) mean {:.0f};", name, p.first.x(), p.first.y(), m);
+        if (m <= 170)
+          misses += fmt::format(" paint {} ({:.2f},{:.2f}) mean {:.0f};", name, p.first.x(), p.first.y(), m);
       }
     for (const auto& p : asphalt_pts)
       if (sample(p, m)) {
         ++asphalt_n;
         asphalt_ok += m < 120;
-        if (m >= 120) misses += fmt::format(" asphalt {} ({:.2f},{:.2f}) mean {:.0f};", name, p.first.x(), p.first.y(), m);
+        if (m >= 120)
+          misses +=
+              fmt::format(" asphalt {} ({:.2f},{:.2f}) mean {:.0f};", name, p.first.x(), p.first.y(), m);
       }
   }
   EXPECT_GE(paint_n, 15);
@@ -270,14 +289,16 @@ TEST_F(SmallLog, TruthRebuildsTheWorldTexture) {
   EXPECT_GT(tex.color_at(1200 + 6.9 + 4.5, 2203.0).minCoeff(), 220);
   const ReadBack rb = read_back(result_->log_dir);
   const auto& [t0, pose] = *rb.poses.begin();
-  EXPECT_NEAR(pose.translation().z() - ground.height(pose.translation().x(), pose.translation().y()), 0.33, 1e-9);
+  EXPECT_NEAR(pose.translation().z() - ground.height(pose.translation().x(), pose.translation().y()), 0.33,
+              1e-9);
   const cv::Mat ortho = image::read_image(result_->truth_dir / "orthophoto.png");
   EXPECT_EQ(ortho.cols, truth.at("orthophoto").at("width_px").get<int>());
 }
 
 TEST_F(SmallLog, WritesTheDocumentationRingPicture) {
   const char* flag = std::getenv("TBV_WRITE_DOC_IMAGES");
-  if (!flag || std::string(flag) != "1") GTEST_SKIP() << "set TBV_WRITE_DOC_IMAGES=1 to write docs/images/sim_ring_cameras.png";
+  if (!flag || std::string(flag) != "1")
+    GTEST_SKIP() << "set TBV_WRITE_DOC_IMAGES=1 to write docs/images/sim_ring_cameras.png";
   const fs::path cams = result_->log_dir / "sensors" / "cameras";
   auto load = [&](const std::string& name, int w, int h) {
     const auto t = stamps(cams / name);
@@ -331,7 +352,8 @@ TEST(SimLog, ChangesEditTheWorldButNotTheMap) {
   ASSERT_EQ(events.size(), 3u);
   const auto truth = nlohmann::json::parse(read_file(r.truth_dir / "truth.json"));
   const WorldTexture tex = WorldTexture::from_json(truth.at("world_texture"));
-  const VectorMap map = VectorMap::load_file(r.log_dir / "map" / ("log_map_archive_" + r.log_id + "____PIT_city_00000.json"));
+  const VectorMap map =
+      VectorMap::load_file(r.log_dir / "map" / ("log_map_archive_" + r.log_id + "____PIT_city_00000.json"));
   EXPECT_EQ(map.pedestrian_crossings.size(), 4u);  // the map is unchanged (stale)
   int deleted = 0, inserted = 0, repainted = 0;
   for (const auto& e : events) {
@@ -343,15 +365,22 @@ TEST(SimLog, ChangesEditTheWorldButNotTheMap) {
       Eigen::Vector2d c = Eigen::Vector2d::Zero();
       for (const auto& v : e.at("polygon")) c += Eigen::Vector2d(v[0].get<double>(), v[1].get<double>()) / 4;
       for (int i = -10; i <= 10; ++i) white += tex.paint_coverage(c.x() + 0.1 * i, c.y() + 0.13 * i) > 0.5;
-      if (type == "delete_crosswalk") { ++deleted; EXPECT_EQ(white, 0); }
-      else { ++inserted; EXPECT_GT(white, 4); }
+      if (type == "delete_crosswalk") {
+        ++deleted;
+        EXPECT_EQ(white, 0);
+      } else {
+        ++inserted;
+        EXPECT_GT(white, 4);
+      }
     } else {
       ++repainted;
       EXPECT_EQ(e.at("previous_type"), "DASHED_WHITE");
       EXPECT_EQ(e.at("new_type"), "SOLID_WHITE");
       const auto& ends = e.at("change_endpoints");
-      const Eigen::Vector2d a(ends[0].at("City Coords")[0].get<double>(), ends[0].at("City Coords")[1].get<double>());
-      const Eigen::Vector2d b(ends[1].at("City Coords")[0].get<double>(), ends[1].at("City Coords")[1].get<double>());
+      const Eigen::Vector2d a(ends[0].at("City Coords")[0].get<double>(),
+                              ends[0].at("City Coords")[1].get<double>());
+      const Eigen::Vector2d b(ends[1].at("City Coords")[0].get<double>(),
+                              ends[1].at("City Coords")[1].get<double>());
       const Eigen::Vector2d gap = a + (b - a).normalized() * 7.5;  // was a dash gap
       EXPECT_GT(tex.paint_coverage(gap.x(), gap.y()), 0.9);
     }
@@ -373,7 +402,8 @@ TEST(SimLog, RealLogModeUsesTheRealRigAtTbvResolution) {
   EXPECT_NEAR(rb.cameras.at("ring_front_center").fx, 1776.0414843455, 1e-9);
   EXPECT_EQ(rb.cameras.at("ring_rear_left").width, 1024);
   EXPECT_EQ(rb.cameras.at("ring_rear_left").height, 775);
-  for (const auto& cam : tbv_camera_order()) EXPECT_FALSE(stamps(r.log_dir / "sensors" / "cameras" / cam).empty());
+  for (const auto& cam : tbv_camera_order())
+    EXPECT_FALSE(stamps(r.log_dir / "sensors" / "cameras" / cam).empty());
   // Poses follow the real log (first real pose: x = 5172.67).
   EXPECT_NEAR(rb.poses.begin()->second.translation().x(), 5172.67, 0.5);
   EXPECT_EQ(stamps(r.log_dir / "sensors" / "lidar").size(), 2u);

@@ -34,7 +34,8 @@ TEST_F(TownTest, LaneGraphIsConsistent) {
     for (auto s : lane.successors) {
       const LaneSegment* next = map.find_lane(s);
       ASSERT_NE(next, nullptr) << lane.id;
-      EXPECT_NE(std::find(next->predecessors.begin(), next->predecessors.end(), lane.id), next->predecessors.end());
+      EXPECT_NE(std::find(next->predecessors.begin(), next->predecessors.end(), lane.id),
+                next->predecessors.end());
       EXPECT_LT((lane.right_boundary.back() - next->right_boundary.front()).norm(), 1e-9);
       EXPECT_LT((lane.left_boundary.back() - next->left_boundary.front()).norm(), 1e-9);
     }
@@ -57,7 +58,8 @@ TEST_F(TownTest, LaneGraphIsConsistent) {
   }
   EXPECT_GT(bikes, 0);
   EXPECT_GT(intersection, 10);
-  for (auto m : {LaneMarkType::DoubleSolidYellow, LaneMarkType::DashedWhite, LaneMarkType::SolidWhite, LaneMarkType::None})
+  for (auto m : {LaneMarkType::DoubleSolidYellow, LaneMarkType::DashedWhite, LaneMarkType::SolidWhite,
+                 LaneMarkType::None})
     EXPECT_TRUE(marks.count(m)) << to_string(m);
   EXPECT_EQ(map.pedestrian_crossings.size(), 4u);
   EXPECT_EQ(map.drivable_areas.size(), 5u);
@@ -100,14 +102,17 @@ TEST_F(TownTest, TexturePaintsTheMapAndNothingWhereItSaysNone) {
   // 3 m paint from each segment start), outer edge y = 2193 (solid white). Entry at x = 1211.4.
   const double x_entry = 1200 + 6.9 + 4.5;
   auto is_white = [&](double x, double y) { return tex.color_at(x, y).minCoeff() > 220; };
-  auto is_asphalt = [&](double x, double y) { const Rgb c = tex.color_at(x, y); return c.maxCoeff() < 110 && c.minCoeff() > 55; };
+  auto is_asphalt = [&](double x, double y) {
+    const Rgb c = tex.color_at(x, y);
+    return c.maxCoeff() < 110 && c.minCoeff() > 55;
+  };
   EXPECT_GT(tex.color_at(1250, 2200.15).x(), 200);  // yellow: red high, blue low
   EXPECT_LT(tex.color_at(1250, 2200.15).z(), 80);
-  EXPECT_TRUE(is_asphalt(1250, 2200.0));              // the gap between the two yellow lines
-  EXPECT_TRUE(is_white(x_entry + 1.5, 2196.5));       // dash centre
-  EXPECT_TRUE(is_asphalt(x_entry + 7.5, 2196.5));     // dash gap
-  EXPECT_TRUE(is_white(1300, 2193.0));                // solid edge line
-  EXPECT_TRUE(is_asphalt(1100, 2193.02));             // west arm outer edge: NONE, no paint
+  EXPECT_TRUE(is_asphalt(1250, 2200.0));           // the gap between the two yellow lines
+  EXPECT_TRUE(is_white(x_entry + 1.5, 2196.5));    // dash centre
+  EXPECT_TRUE(is_asphalt(x_entry + 7.5, 2196.5));  // dash gap
+  EXPECT_TRUE(is_white(1300, 2193.0));             // solid edge line
+  EXPECT_TRUE(is_asphalt(1100, 2193.02));          // west arm outer edge: NONE, no paint
   EXPECT_EQ(tex.paint_coverage(1100, 2193.0), 0.0);
   // Crosswalk on the east arm: s 0.5..3.5 m from the box edge, bars 0.5 m along y.
   const double xc = 1200 + 6.9 + 2.0;
@@ -121,7 +126,7 @@ TEST_F(TownTest, TexturePaintsTheMapAndNothingWhereItSaysNone) {
   }
   EXPECT_EQ(bars, 14);
   EXPECT_EQ(gaps, 13);
-  EXPECT_TRUE(is_white(1200 + 6.9 + 4.5, 2203.0));    // stop line on the inbound side
+  EXPECT_TRUE(is_white(1200 + 6.9 + 4.5, 2203.0));  // stop line on the inbound side
   // Outside: kerb, sidewalk, grass.
   EXPECT_GT(tex.drivable_signed_distance(1300, 2208.5), 1.4);
   EXPECT_NEAR(tex.color_at(1300, 2209.0).x(), tp.sidewalk.x(), 10);
@@ -141,7 +146,8 @@ TEST_F(TownTest, TextureRoundTripsThroughJson) {
     EXPECT_EQ(a.color_at(x, y, 0.01), b.color_at(x, y, 0.01));
   }
   AnalyticGroundParams g2 = nlohmann::json(town_->ground).get<AnalyticGroundParams>();
-  EXPECT_EQ(AnalyticGround(g2).height(1234.5, 2210.25), AnalyticGround(town_->ground).height(1234.5, 2210.25));
+  EXPECT_EQ(AnalyticGround(g2).height(1234.5, 2210.25),
+            AnalyticGround(town_->ground).height(1234.5, 2210.25));
 }
 
 }  // namespace

@@ -1,5 +1,7 @@
 // The camera texture cache: texels are the analytic texture at their centres, results never
 // depend on eviction, budget or threads, and cached camera images match the analytic ones.
+#include "sim/texture_cache.h"
+
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 #include <tbb/parallel_for.h>
@@ -13,7 +15,6 @@
 #include "sim/procedural_town.h"
 #include "sim/sensor_rig.h"
 #include "sim/sim_scene.h"
-#include "sim/texture_cache.h"
 #include "sim/world_texture.h"
 
 namespace tbv::sim {
@@ -105,7 +106,8 @@ TEST_F(TextureCacheTest, ResultsDoNotDependOnEvictionBudgetOrThreads) {
   std::vector<Rgb> expect(pts.size());
   {
     TextureCache::Cursor cursor;
-    for (std::size_t k = 0; k < pts.size(); ++k) expect[k] = reference.sample(pts[k].x(), pts[k].y(), pts[k].z(), cursor);
+    for (std::size_t k = 0; k < pts.size(); ++k)
+      expect[k] = reference.sample(pts[k].x(), pts[k].y(), pts[k].z(), cursor);
   }
   // A cache with room for one tile computes nearly every tile privately.
   TextureCacheOptions tiny;
@@ -160,7 +162,8 @@ TEST_F(TextureCacheTest, CachedCameraImageMatchesTheAnalyticImage) {
   const SimScene scene(grid, town_->boxes);
   const SensorRig rig = procedural_rig();
   const SimCamera& cam = *rig.find_camera("ring_side_left");
-  const SE3 pose(Eigen::Matrix3d::Identity(), Eigen::Vector3d(1225, 2198.25, ground.height(1225, 2198.25) + 0.33));
+  const SE3 pose(Eigen::Matrix3d::Identity(),
+                 Eigen::Vector3d(1225, 2198.25, ground.height(1225, 2198.25) + 0.33));
   CameraRenderOptions o;
   o.noise_sigma = 0;
   const TextureCache cache(*texture_);
