@@ -20,6 +20,8 @@ kills=${KILLS:-5}
 bin="$build/bin"
 rm -rf "$work"; mkdir -p "$work"
 cd "$repo"
+# Any command that stops the script (set -e) says where, so no failure is silent.
+trap 'echo "FAIL: corpus_test.sh stopped at line $LINENO (exit $?): $BASH_COMMAND"' ERR
 
 pass=0; failures=0
 check() {  # check "description" command...
@@ -59,7 +61,8 @@ PY
 check "python tarfile reads every shard: grouping, JSON, sha256 of every shard" \
   python3 scripts/verify_corpus.py "$work/A" --quiet
 check "a tampered shard is detected" bash -c "cp -r '$work/A' '$work/tampered' && \
-  printf x >> \"\$(ls '$work/tampered/shards/'*.tar | head -n1)\" && ! python3 scripts/verify_corpus.py '$work/tampered' --quiet > /dev/null"
+  shards=('$work/tampered/shards/'*.tar) && printf x >> \"\${shards[0]}\" && \
+  ! python3 scripts/verify_corpus.py '$work/tampered' --quiet > /dev/null"
 rm -rf "$work/tampered"
 
 # 2. a re-run does nothing and says so
@@ -125,28 +128,29 @@ check "back to viewpoint both: nothing re-runs, the corpus is the first one agai
 # 6. staleness: a config value, then a rebuilt binary
 printf 'perturb:\n  max_attempts: 99\n' >> "$work/config.yaml"
 corpus "$work/A" -j2 > "$work/run_cfg.txt" 2>&1 || true
-ran=$(grep -oE '^\[corpus\] [^ ]+ [a-z]+: ok' "$work/run_cfg.txt" | awk '{print $3}' | sort -u | tr -d ':' | xargs)
+ran=$(grep -oE '^\[corpus\] [^ ]+ [a-z]+: ok' "$work/run_cfg.txt" | awk '{print $3}' | sort -u | tr -d ':' | xargs || true)
 # The ego-view stage draws the same six changes, so it reads the perturb section too.
 check "changed perturb.max_attempts re-runs exactly perturb and egoview (ran: $ran)" test "$ran" = "egoview perturb"
 cp -r "$bin" "$work/bin2"
 printf 'rebuilt' >> "$work/bin2/tbv-rasterize"   # a different binary that still runs
 TBV_BIN_DIR="$work/bin2" corpus "$work/A" -j2 > "$work/run_bin.txt" 2>&1 || true
-ran=$(grep -oE '^\[corpus\] [^ ]+ [a-z]+: ok' "$work/run_bin.txt" | awk '{print $3}' | sort -u | tr -d ':' | xargs)
+ran=$(grep -oE '^\[corpus\] [^ ]+ [a-z]+: ok' "$work/run_bin.txt" | awk '{print $3}' | sort -u | tr -d ':' | xargs || true)
 check "a rebuilt tbv-rasterize re-runs exactly rasterize (ran: $ran)" test "$ran" = "rasterize"
 
 # 7. bad logs beside good ones
 mkdir -p "$work/badlogs"
 for l in "$log1" "$log2"; do cp -r "$work/logs/$l" "$work/badlogs/"; done
 cp -r "$work/logs/$log1" "$work/badlogs/trunc_feather_log"
-f=$(ls "$work/badlogs/trunc_feather_log/sensors/lidar/"*.feather | head -n1); head -c 300 "$f" > "$f.tmp" && mv "$f.tmp" "$f"
+# A glob, not `ls | head`: with pipefail, ls dies of SIGPIPE when head stops reading early (its
+# listing of 40 sweeps is longer than one pipe write), which stopped this script now and then.
+sweeps=("$work/badlogs/trunc_feather_log/sensors/lidar/"*.feather)
+f=${sweeps[0]}; head -c 300 "$f" > "$f.tmp" && mv "$f.tmp" "$f"
 cp -r "$work/logs/$log1" "$work/badlogs/missing_camera_log"
 rm -rf "$work/badlogs/missing_camera_log/sensors/cameras/ring_side_left"
 cp -r "$work/logs/$log1" "$work/badlogs/bad_map_log"
 m=$(ls "$work/badlogs/bad_map_log/map/"log_map_archive_*.json); head -c 1000 "$m" > "$m.tmp" && mv "$m.tmp" "$m"
-set +e
-make --no-print-directory -s corpus BUILD="$build" SKIP_BUILD=1 LOGS="$work/badlogs" OUT="$work/D" CONFIG="$work/config.yaml" -j2 > "$work/run_d.txt" 2>&1
-status=$?
-set -e
+status=0
+make --no-print-directory -s corpus BUILD="$build" SKIP_BUILD=1 LOGS="$work/badlogs" OUT="$work/D" CONFIG="$work/config.yaml" -j2 > "$work/run_d.txt" 2>&1 || status=$?
 check "corpus with bad logs exits non-zero (status $status)" test "$status" -ne 0
 check "bad logs are failed with one-line reasons, good logs complete" python3 - "$work/D/manifest.json" "$log1" "$log2" <<'PY'
 import json, sys
@@ -163,4 +167,5 @@ sys.exit(0 if ok else 1)
 PY
 
 echo "$pass passed, $failures failed"
+trap - ERR
 [[ $failures -eq 0 ]]
