@@ -14,12 +14,9 @@ Viewpoint viewpoint_of(const Config& config) {
 
 std::string_view to_string(Viewpoint viewpoint) {
   switch (viewpoint) {
-    case Viewpoint::Bev:
-      return "bev";
-    case Viewpoint::EgoView:
-      return "egoview";
-    case Viewpoint::Both:
-      return "both";
+    case Viewpoint::Bev: return "bev";
+    case Viewpoint::EgoView: return "egoview";
+    case Viewpoint::Both: return "both";
   }
   return "both";
 }

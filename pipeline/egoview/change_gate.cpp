@@ -51,8 +51,7 @@ std::vector<Polyline3> changed_geometry(const Perturbation& p, const LocalMap& b
         if (const PedestrianCrossing* c = find_crossing(source, id)) out.push_back(closed_ring(*c));
       break;
     }
-    case ChangeType::NoChange:
-      break;
+    case ChangeType::NoChange: break;
   }
   return out;
 }

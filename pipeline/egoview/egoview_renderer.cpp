@@ -164,14 +164,10 @@ void draw_crosswalks(Painter& painter, const LocalMap& local, const EgoViewOptio
 
 Rgb ego_mark_colour(LaneMarkType type) {
   switch (mark_color(type)) {
-    case MarkColor::White:
-      return ego_colour::kWhite;
-    case MarkColor::Yellow:
-      return ego_colour::kYellow;
-    case MarkColor::Blue:
-      return ego_colour::kBlue;
-    case MarkColor::Implicit:
-      return ego_colour::kRed;
+    case MarkColor::White: return ego_colour::kWhite;
+    case MarkColor::Yellow: return ego_colour::kYellow;
+    case MarkColor::Blue: return ego_colour::kBlue;
+    case MarkColor::Implicit: return ego_colour::kRed;
   }
   return ego_colour::kRed;
 }

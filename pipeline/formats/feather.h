@@ -16,21 +16,12 @@
 
 namespace tbv::feather {
 
+// clang-format off
 enum class Type : std::uint8_t {
-  Int8,
-  Int16,
-  Int32,
-  Int64,
-  UInt8,
-  UInt16,
-  UInt32,
-  UInt64,
-  Float16,
-  Float32,
-  Float64,
-  Bool,
-  Utf8
+  Int8, Int16, Int32, Int64, UInt8, UInt16, UInt32, UInt64,
+  Float16, Float32, Float64, Bool, Utf8
 };
+// clang-format on
 /// "int64", "float16", "utf8", ...
 std::string_view type_name(Type type);
 /// Bytes per value of a fixed-width type as Column stores it (bool: 1); 0 for Utf8.
@@ -41,28 +32,19 @@ namespace detail {
 /// Float16 bit patterns and uint8_t also views Bool bytes; other types have no alternative.
 template <typename T>
 constexpr std::pair<Type, Type> storage_types() {
-  if constexpr (std::is_same_v<T, std::int8_t>)
-    return {Type::Int8, Type::Int8};
-  else if constexpr (std::is_same_v<T, std::int16_t>)
-    return {Type::Int16, Type::Int16};
-  else if constexpr (std::is_same_v<T, std::int32_t>)
-    return {Type::Int32, Type::Int32};
-  else if constexpr (std::is_same_v<T, std::int64_t>)
-    return {Type::Int64, Type::Int64};
-  else if constexpr (std::is_same_v<T, std::uint8_t>)
-    return {Type::UInt8, Type::Bool};
-  else if constexpr (std::is_same_v<T, std::uint16_t>)
-    return {Type::UInt16, Type::Float16};
-  else if constexpr (std::is_same_v<T, std::uint32_t>)
-    return {Type::UInt32, Type::UInt32};
-  else if constexpr (std::is_same_v<T, std::uint64_t>)
-    return {Type::UInt64, Type::UInt64};
-  else if constexpr (std::is_same_v<T, float>)
-    return {Type::Float32, Type::Float32};
-  else if constexpr (std::is_same_v<T, double>)
-    return {Type::Float64, Type::Float64};
-  else
-    static_assert(sizeof(T) == 0, "no Feather column stores this C++ type");
+  // clang-format off
+  if constexpr (std::is_same_v<T, std::int8_t>) return {Type::Int8, Type::Int8};
+  else if constexpr (std::is_same_v<T, std::int16_t>) return {Type::Int16, Type::Int16};
+  else if constexpr (std::is_same_v<T, std::int32_t>) return {Type::Int32, Type::Int32};
+  else if constexpr (std::is_same_v<T, std::int64_t>) return {Type::Int64, Type::Int64};
+  else if constexpr (std::is_same_v<T, std::uint8_t>) return {Type::UInt8, Type::Bool};
+  else if constexpr (std::is_same_v<T, std::uint16_t>) return {Type::UInt16, Type::Float16};
+  else if constexpr (std::is_same_v<T, std::uint32_t>) return {Type::UInt32, Type::UInt32};
+  else if constexpr (std::is_same_v<T, std::uint64_t>) return {Type::UInt64, Type::UInt64};
+  else if constexpr (std::is_same_v<T, float>) return {Type::Float32, Type::Float32};
+  else if constexpr (std::is_same_v<T, double>) return {Type::Float64, Type::Float64};
+  else static_assert(sizeof(T) == 0, "no Feather column stores this C++ type");
+  // clang-format on
 }
 }  // namespace detail
 

@@ -10,32 +10,19 @@ namespace tbv::feather {
 
 std::string_view type_name(Type type) {
   switch (type) {
-    case Type::Int8:
-      return "int8";
-    case Type::Int16:
-      return "int16";
-    case Type::Int32:
-      return "int32";
-    case Type::Int64:
-      return "int64";
-    case Type::UInt8:
-      return "uint8";
-    case Type::UInt16:
-      return "uint16";
-    case Type::UInt32:
-      return "uint32";
-    case Type::UInt64:
-      return "uint64";
-    case Type::Float16:
-      return "float16";
-    case Type::Float32:
-      return "float32";
-    case Type::Float64:
-      return "float64";
-    case Type::Bool:
-      return "bool";
-    case Type::Utf8:
-      return "utf8";
+    case Type::Int8: return "int8";
+    case Type::Int16: return "int16";
+    case Type::Int32: return "int32";
+    case Type::Int64: return "int64";
+    case Type::UInt8: return "uint8";
+    case Type::UInt16: return "uint16";
+    case Type::UInt32: return "uint32";
+    case Type::UInt64: return "uint64";
+    case Type::Float16: return "float16";
+    case Type::Float32: return "float32";
+    case Type::Float64: return "float64";
+    case Type::Bool: return "bool";
+    case Type::Utf8: return "utf8";
   }
   return "unknown";
 }
@@ -44,22 +31,17 @@ std::size_t type_width(Type type) {
   switch (type) {
     case Type::Int8:
     case Type::UInt8:
-    case Type::Bool:
-      return 1;
+    case Type::Bool: return 1;
     case Type::Int16:
     case Type::UInt16:
-    case Type::Float16:
-      return 2;
+    case Type::Float16: return 2;
     case Type::Int32:
     case Type::UInt32:
-    case Type::Float32:
-      return 4;
+    case Type::Float32: return 4;
     case Type::Int64:
     case Type::UInt64:
-    case Type::Float64:
-      return 8;
-    case Type::Utf8:
-      return 0;
+    case Type::Float64: return 8;
+    case Type::Utf8: return 0;
   }
   return 0;
 }
@@ -134,43 +116,22 @@ std::vector<Out> convert_all(const std::string& where, const std::string& name, 
     for (std::size_t i = 0; i < rows; ++i) out[i] = static_cast<Out>(load<T>(p + i * sizeof(T)));
   };
   switch (type) {
-    case Type::Int8:
-      each(static_cast<std::int8_t*>(nullptr));
-      break;
-    case Type::Int16:
-      each(static_cast<std::int16_t*>(nullptr));
-      break;
-    case Type::Int32:
-      each(static_cast<std::int32_t*>(nullptr));
-      break;
-    case Type::Int64:
-      each(static_cast<std::int64_t*>(nullptr));
-      break;
+    case Type::Int8: each(static_cast<std::int8_t*>(nullptr)); break;
+    case Type::Int16: each(static_cast<std::int16_t*>(nullptr)); break;
+    case Type::Int32: each(static_cast<std::int32_t*>(nullptr)); break;
+    case Type::Int64: each(static_cast<std::int64_t*>(nullptr)); break;
     case Type::UInt8:
-    case Type::Bool:
-      each(static_cast<std::uint8_t*>(nullptr));
-      break;
-    case Type::UInt16:
-      each(static_cast<std::uint16_t*>(nullptr));
-      break;
-    case Type::UInt32:
-      each(static_cast<std::uint32_t*>(nullptr));
-      break;
-    case Type::UInt64:
-      each(static_cast<std::uint64_t*>(nullptr));
-      break;
-    case Type::Float32:
-      each(static_cast<float*>(nullptr));
-      break;
-    case Type::Float64:
-      each(static_cast<double*>(nullptr));
-      break;
+    case Type::Bool: each(static_cast<std::uint8_t*>(nullptr)); break;
+    case Type::UInt16: each(static_cast<std::uint16_t*>(nullptr)); break;
+    case Type::UInt32: each(static_cast<std::uint32_t*>(nullptr)); break;
+    case Type::UInt64: each(static_cast<std::uint64_t*>(nullptr)); break;
+    case Type::Float32: each(static_cast<float*>(nullptr)); break;
+    case Type::Float64: each(static_cast<double*>(nullptr)); break;
     case Type::Float16:
       for (std::size_t i = 0; i < rows; ++i)
         out[i] = static_cast<Out>(half_to_float(load<std::uint16_t>(p + 2 * i)));
       break;
-    case Type::Utf8:
-      fail(where, "column '{}' has type utf8, expected a numeric type", name);
+    case Type::Utf8: fail(where, "column '{}' has type utf8, expected a numeric type", name);
   }
   return out;
 }

@@ -193,12 +193,9 @@ struct StoredBuffer {
 // bytes per input byte; a zstd RLE block yields at most 128 KiB from 4 bytes.
 std::size_t max_decoded_size(Storage storage, std::size_t payload) {
   switch (storage) {
-    case Storage::Raw:
-      return payload;
-    case Storage::Lz4Frame:
-      return payload * 256 + 65536;
-    case Storage::Zstd:
-      return payload * 32768 + 131072;
+    case Storage::Raw: return payload;
+    case Storage::Lz4Frame: return payload * 256 + 65536;
+    case Storage::Zstd: return payload * 32768 + 131072;
   }
   return 0;
 }
@@ -379,36 +376,20 @@ FieldInfo TableReaderImpl::read_field(const FlatTable& field) const {
     const auto bits = type->scalar<std::int32_t>(0, 0);
     const bool is_signed = type->scalar<std::uint8_t>(1, 0) != 0;  // absent = unsigned
     switch (bits) {
-      case 8:
-        info.type = is_signed ? Type::Int8 : Type::UInt8;
-        break;
-      case 16:
-        info.type = is_signed ? Type::Int16 : Type::UInt16;
-        break;
-      case 32:
-        info.type = is_signed ? Type::Int32 : Type::UInt32;
-        break;
-      case 64:
-        info.type = is_signed ? Type::Int64 : Type::UInt64;
-        break;
-      default:
-        fail(where_, "column '{}' has an Int type of {} bits", info.name, bits);
+      case 8: info.type = is_signed ? Type::Int8 : Type::UInt8; break;
+      case 16: info.type = is_signed ? Type::Int16 : Type::UInt16; break;
+      case 32: info.type = is_signed ? Type::Int32 : Type::UInt32; break;
+      case 64: info.type = is_signed ? Type::Int64 : Type::UInt64; break;
+      default: fail(where_, "column '{}' has an Int type of {} bits", info.name, bits);
     }
   }
   if (tag == kTagFloatingPoint) {
     TBV_CHECK(type.has_value(), where_, "corrupt schema: column '{}' has no FloatingPoint table", info.name);
     switch (type->scalar<std::int16_t>(0, 0)) {  // absent = HALF
-      case 0:
-        info.type = Type::Float16;
-        break;
-      case 1:
-        info.type = Type::Float32;
-        break;
-      case 2:
-        info.type = Type::Float64;
-        break;
-      default:
-        fail(where_, "column '{}' has an unknown floating-point precision", info.name);
+      case 0: info.type = Type::Float16; break;
+      case 1: info.type = Type::Float32; break;
+      case 2: info.type = Type::Float64; break;
+      default: fail(where_, "column '{}' has an unknown floating-point precision", info.name);
     }
   }
   return info;

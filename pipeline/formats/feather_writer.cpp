@@ -123,14 +123,10 @@ class FbSerializer {
 
   std::size_t write(const FbObject& o) {
     switch (o.kind) {
-      case FbObject::Kind::Table:
-        return write_table(o);
-      case FbObject::Kind::String:
-        return write_string(o);
-      case FbObject::Kind::TableVector:
-        return write_table_vector(o);
-      case FbObject::Kind::StructVector:
-        return write_struct_vector(o);
+      case FbObject::Kind::Table: return write_table(o);
+      case FbObject::Kind::String: return write_string(o);
+      case FbObject::Kind::TableVector: return write_table_vector(o);
+      case FbObject::Kind::StructVector: return write_struct_vector(o);
     }
     return 0;
   }
@@ -225,45 +221,19 @@ FbObject arrow_type(Type type, std::uint8_t& tag) {
     t.scalar_unless_default<std::int16_t>(0, precision, 0);
   };
   switch (type) {
-    case Type::Int8:
-      int_type(8, true);
-      break;
-    case Type::Int16:
-      int_type(16, true);
-      break;
-    case Type::Int32:
-      int_type(32, true);
-      break;
-    case Type::Int64:
-      int_type(64, true);
-      break;
-    case Type::UInt8:
-      int_type(8, false);
-      break;
-    case Type::UInt16:
-      int_type(16, false);
-      break;
-    case Type::UInt32:
-      int_type(32, false);
-      break;
-    case Type::UInt64:
-      int_type(64, false);
-      break;
-    case Type::Float16:
-      float_type(0);
-      break;
-    case Type::Float32:
-      float_type(1);
-      break;
-    case Type::Float64:
-      float_type(2);
-      break;
-    case Type::Bool:
-      tag = kTagBool;
-      break;
-    case Type::Utf8:
-      tag = kTagUtf8;
-      break;
+    case Type::Int8: int_type(8, true); break;
+    case Type::Int16: int_type(16, true); break;
+    case Type::Int32: int_type(32, true); break;
+    case Type::Int64: int_type(64, true); break;
+    case Type::UInt8: int_type(8, false); break;
+    case Type::UInt16: int_type(16, false); break;
+    case Type::UInt32: int_type(32, false); break;
+    case Type::UInt64: int_type(64, false); break;
+    case Type::Float16: float_type(0); break;
+    case Type::Float32: float_type(1); break;
+    case Type::Float64: float_type(2); break;
+    case Type::Bool: tag = kTagBool; break;
+    case Type::Utf8: tag = kTagUtf8; break;
   }
   return t;
 }

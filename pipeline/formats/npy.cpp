@@ -169,24 +169,18 @@ DType dtype_from_descr(const std::string& descr, const std::string& where) {
 
 std::size_t item_size(DType dtype) {
   switch (dtype) {
-    case DType::Float16:
-      return 2;
-    case DType::Float32:
-      return 4;
-    case DType::Float64:
-      return 8;
+    case DType::Float16: return 2;
+    case DType::Float32: return 4;
+    case DType::Float64: return 8;
   }
   return 0;
 }
 
 const char* descr_of(DType dtype) {
   switch (dtype) {
-    case DType::Float16:
-      return "<f2";
-    case DType::Float32:
-      return "<f4";
-    case DType::Float64:
-      return "<f8";
+    case DType::Float16: return "<f2";
+    case DType::Float32: return "<f4";
+    case DType::Float64: return "<f8";
   }
   return "";
 }
@@ -212,9 +206,7 @@ std::vector<float> decode_values(std::string_view data, DType dtype, std::size_t
         values[i] = tbv::feather::half_to_float(bits);
         break;
       }
-      case DType::Float32:
-        std::memcpy(&values[i], p + 4 * i, 4);
-        break;
+      case DType::Float32: std::memcpy(&values[i], p + 4 * i, 4); break;
       case DType::Float64: {
         double v;
         std::memcpy(&v, p + 8 * i, 8);
@@ -309,9 +301,7 @@ std::string write_bytes(const Array& array, DType dtype) {
         std::memcpy(buf, &bits, 2);
         break;
       }
-      case DType::Float32:
-        std::memcpy(buf, &v, 4);
-        break;
+      case DType::Float32: std::memcpy(buf, &v, 4); break;
       case DType::Float64: {
         const double d = v;
         std::memcpy(buf, &d, 8);

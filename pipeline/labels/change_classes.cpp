@@ -34,24 +34,18 @@ std::optional<MapChangeClass> map_change_class_from_name(std::string_view name) 
 
 std::string_view world_change_type_name(WorldChangeType t) {
   switch (t) {
-    case WorldChangeType::insert_crosswalk:
-      return "insert_crosswalk";
-    case WorldChangeType::delete_crosswalk:
-      return "delete_crosswalk";
-    case WorldChangeType::lane_geometry_change:
-      return "lane_geometry_change";
+    case WorldChangeType::insert_crosswalk: return "insert_crosswalk";
+    case WorldChangeType::delete_crosswalk: return "delete_crosswalk";
+    case WorldChangeType::lane_geometry_change: return "lane_geometry_change";
   }
   return "unknown";
 }
 
 MapChangeClass map_side_class(WorldChangeType t) {
   switch (t) {
-    case WorldChangeType::insert_crosswalk:
-      return ChangeType::DeleteCrosswalk;
-    case WorldChangeType::delete_crosswalk:
-      return ChangeType::InsertCrosswalk;
-    case WorldChangeType::lane_geometry_change:
-      return ChangeType::ChangeLaneMarkingColor;
+    case WorldChangeType::insert_crosswalk: return ChangeType::DeleteCrosswalk;
+    case WorldChangeType::delete_crosswalk: return ChangeType::InsertCrosswalk;
+    case WorldChangeType::lane_geometry_change: return ChangeType::ChangeLaneMarkingColor;
   }
   return ChangeType::NoChange;
 }

@@ -4,20 +4,13 @@ namespace tbv {
 
 std::string_view to_string(ChangeType type) {
   switch (type) {
-    case ChangeType::NoChange:
-      return "no_change";
-    case ChangeType::DeleteCrosswalk:
-      return "delete_crosswalk";
-    case ChangeType::InsertCrosswalk:
-      return "insert_crosswalk";
-    case ChangeType::ChangeLaneMarkingColor:
-      return "change_lane_marking_color";
-    case ChangeType::DeleteLaneMarking:
-      return "delete_lane_marking";
-    case ChangeType::AddBikeLane:
-      return "add_bike_lane";
-    case ChangeType::ChangeLaneBoundaryDashSolid:
-      return "change_lane_boundary_dash_solid";
+    case ChangeType::NoChange: return "no_change";
+    case ChangeType::DeleteCrosswalk: return "delete_crosswalk";
+    case ChangeType::InsertCrosswalk: return "insert_crosswalk";
+    case ChangeType::ChangeLaneMarkingColor: return "change_lane_marking_color";
+    case ChangeType::DeleteLaneMarking: return "delete_lane_marking";
+    case ChangeType::AddBikeLane: return "add_bike_lane";
+    case ChangeType::ChangeLaneBoundaryDashSolid: return "change_lane_boundary_dash_solid";
   }
   return "unknown";
 }

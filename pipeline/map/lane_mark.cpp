@@ -52,20 +52,16 @@ MarkColor mark_color(LaneMarkType type) {
     case LaneMarkType::DoubleSolidWhite:
     case LaneMarkType::DoubleDashWhite:
     case LaneMarkType::SolidWhite:
-    case LaneMarkType::SolidDashWhite:
-      return MarkColor::White;
+    case LaneMarkType::SolidDashWhite: return MarkColor::White;
     case LaneMarkType::DashSolidYellow:
     case LaneMarkType::DashedYellow:
     case LaneMarkType::DoubleSolidYellow:
     case LaneMarkType::DoubleDashYellow:
     case LaneMarkType::SolidYellow:
-    case LaneMarkType::SolidDashYellow:
-      return MarkColor::Yellow;
-    case LaneMarkType::SolidBlue:
-      return MarkColor::Blue;
+    case LaneMarkType::SolidDashYellow: return MarkColor::Yellow;
+    case LaneMarkType::SolidBlue: return MarkColor::Blue;
     case LaneMarkType::None:
-    case LaneMarkType::Unknown:
-      return MarkColor::Implicit;
+    case LaneMarkType::Unknown: return MarkColor::Implicit;
   }
   return MarkColor::Implicit;
 }
@@ -83,10 +79,8 @@ bool is_double(LaneMarkType type) {
     case LaneMarkType::SolidDashWhite:
     case LaneMarkType::SolidDashYellow:
     case LaneMarkType::DashSolidYellow:
-    case LaneMarkType::DashSolidWhite:
-      return true;
-    default:
-      return false;
+    case LaneMarkType::DashSolidWhite: return true;
+    default: return false;
   }
 }
 

@@ -156,26 +156,15 @@ Perturbation apply_change(ChangeType type, const LocalMap& base, const PerturbOp
   PerturbRng rng(seed);
   Perturbation p;
   switch (type) {
-    case ChangeType::DeleteCrosswalk:
-      p = delete_crosswalk(base, options, rng);
-      break;
-    case ChangeType::InsertCrosswalk:
-      p = insert_crosswalk(base, options, rng);
-      break;
-    case ChangeType::ChangeLaneMarkingColor:
-      p = change_lane_marking_color(base, options, rng);
-      break;
-    case ChangeType::DeleteLaneMarking:
-      p = delete_lane_marking(base, options, rng);
-      break;
-    case ChangeType::AddBikeLane:
-      p = add_bike_lane(base, options, rng);
-      break;
+    case ChangeType::DeleteCrosswalk: p = delete_crosswalk(base, options, rng); break;
+    case ChangeType::InsertCrosswalk: p = insert_crosswalk(base, options, rng); break;
+    case ChangeType::ChangeLaneMarkingColor: p = change_lane_marking_color(base, options, rng); break;
+    case ChangeType::DeleteLaneMarking: p = delete_lane_marking(base, options, rng); break;
+    case ChangeType::AddBikeLane: p = add_bike_lane(base, options, rng); break;
     case ChangeType::ChangeLaneBoundaryDashSolid:
       p = change_lane_boundary_dash_solid(base, options, rng);
       break;
-    case ChangeType::NoChange:
-      fail("perturb", "no_change is not a synthetic change");
+    case ChangeType::NoChange: fail("perturb", "no_change is not a synthetic change");
   }
   p.type = type;
   p.seed = seed;

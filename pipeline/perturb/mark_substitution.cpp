@@ -39,58 +39,36 @@ constexpr std::array kNoneStructure{M::SolidWhite, M::DashedWhite};
 
 std::span<const LaneMarkType> colour_substitutes(LaneMarkType current) {
   switch (current) {
-    case M::SolidWhite:
-      return kSolidWhiteColour;
-    case M::DashedWhite:
-      return kDashedWhiteColour;
-    case M::DoubleSolidWhite:
-      return kDoubleSolidWhiteColour;
-    case M::DoubleDashWhite:
-      return kDoubleDashWhiteColour;
-    case M::DoubleDashYellow:
-      return kDoubleDashYellowColour;
-    case M::DashedYellow:
-      return kDashedYellowColour;
-    case M::DoubleSolidYellow:
-      return kDoubleSolidYellowColour;
-    case M::SolidYellow:
-      return kSolidYellowColour;
+    case M::SolidWhite: return kSolidWhiteColour;
+    case M::DashedWhite: return kDashedWhiteColour;
+    case M::DoubleSolidWhite: return kDoubleSolidWhiteColour;
+    case M::DoubleDashWhite: return kDoubleDashWhiteColour;
+    case M::DoubleDashYellow: return kDoubleDashYellowColour;
+    case M::DashedYellow: return kDashedYellowColour;
+    case M::DoubleSolidYellow: return kDoubleSolidYellowColour;
+    case M::SolidYellow: return kSolidYellowColour;
     case M::SolidDashYellow:
-    case M::DashSolidYellow:
-      return kMixedYellowColour;
-    case M::None:
-      return kNoneColour;
-    default:
-      return {};
+    case M::DashSolidYellow: return kMixedYellowColour;
+    case M::None: return kNoneColour;
+    default: return {};
   }
 }
 
 std::span<const LaneMarkType> structure_substitutes(LaneMarkType current, bool allow_implicit) {
   switch (current) {
-    case M::SolidWhite:
-      return kSolidWhiteStructure;
-    case M::DashedWhite:
-      return kDashedWhiteStructure;
-    case M::DoubleSolidWhite:
-      return kDoubleSolidWhiteStructure;
-    case M::DoubleDashWhite:
-      return kDoubleDashWhiteStructure;
-    case M::SolidYellow:
-      return kSolidYellowStructure;
-    case M::DashedYellow:
-      return kDashedYellowStructure;
-    case M::DoubleSolidYellow:
-      return kDoubleSolidYellowStructure;
-    case M::DoubleDashYellow:
-      return kDoubleDashYellowStructure;
-    case M::SolidDashYellow:
-      return kSolidDashYellowStructure;
-    case M::DashSolidYellow:
-      return kDashSolidYellowStructure;
+    case M::SolidWhite: return kSolidWhiteStructure;
+    case M::DashedWhite: return kDashedWhiteStructure;
+    case M::DoubleSolidWhite: return kDoubleSolidWhiteStructure;
+    case M::DoubleDashWhite: return kDoubleDashWhiteStructure;
+    case M::SolidYellow: return kSolidYellowStructure;
+    case M::DashedYellow: return kDashedYellowStructure;
+    case M::DoubleSolidYellow: return kDoubleSolidYellowStructure;
+    case M::DoubleDashYellow: return kDoubleDashYellowStructure;
+    case M::SolidDashYellow: return kSolidDashYellowStructure;
+    case M::DashSolidYellow: return kDashSolidYellowStructure;
     case M::None:
       return allow_implicit ? std::span<const LaneMarkType>(kNoneStructure) : std::span<const LaneMarkType>();
-    default:
-      return {};
+    default: return {};
   }
 }
 

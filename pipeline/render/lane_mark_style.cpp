@@ -17,19 +17,14 @@ std::optional<NamedPair> double_patterns(LaneMarkType type) {
   constexpr auto kDashed = StrokePattern::Dashed;
   switch (type) {
     case T::DoubleSolidWhite:
-    case T::DoubleSolidYellow:
-      return NamedPair{kSolid, kSolid};
+    case T::DoubleSolidYellow: return NamedPair{kSolid, kSolid};
     case T::DoubleDashWhite:
-    case T::DoubleDashYellow:
-      return NamedPair{kDashed, kDashed};
+    case T::DoubleDashYellow: return NamedPair{kDashed, kDashed};
     case T::SolidDashWhite:
-    case T::SolidDashYellow:
-      return NamedPair{kSolid, kDashed};
+    case T::SolidDashYellow: return NamedPair{kSolid, kDashed};
     case T::DashSolidWhite:
-    case T::DashSolidYellow:
-      return NamedPair{kDashed, kSolid};
-    default:
-      return std::nullopt;
+    case T::DashSolidYellow: return NamedPair{kDashed, kSolid};
+    default: return std::nullopt;
   }
 }
 
@@ -37,13 +32,10 @@ std::optional<NamedPair> double_patterns(LaneMarkType type) {
 
 Rgb bev_mark_colour(LaneMarkType type) {
   switch (mark_color(type)) {
-    case MarkColor::White:
-      return bev_colour::kWhite;
-    case MarkColor::Yellow:
-      return bev_colour::kYellow;
+    case MarkColor::White: return bev_colour::kWhite;
+    case MarkColor::Yellow: return bev_colour::kYellow;
     case MarkColor::Blue:  // the reference BEV has no blue: it falls through to red
-    case MarkColor::Implicit:
-      break;
+    case MarkColor::Implicit: break;
   }
   return bev_colour::kRed;
 }

@@ -103,17 +103,13 @@ std::vector<LineSpec> mark_lines(LaneMarkType m, bool right_side, double o) {
   switch (m) {
     case L::SolidWhite:
     case L::SolidYellow:
-    case L::SolidBlue:
-      return {{0, false, false}};
+    case L::SolidBlue: return {{0, false, false}};
     case L::DashedWhite:
-    case L::DashedYellow:
-      return {{0, true, false}};
+    case L::DashedYellow: return {{0, true, false}};
     case L::DoubleSolidWhite:
-    case L::DoubleSolidYellow:
-      return {{o, false, true}, {-o, false, true}};
+    case L::DoubleSolidYellow: return {{o, false, true}, {-o, false, true}};
     case L::DoubleDashWhite:
-    case L::DoubleDashYellow:
-      return {{o, true, true}, {-o, true, true}};
+    case L::DoubleDashYellow: return {{o, true, true}, {-o, true, true}};
     // The first-named pattern is on the lane's side (AV2 describes a double mark from inside out).
     case L::SolidDashWhite:
     case L::SolidDashYellow:
@@ -124,8 +120,7 @@ std::vector<LineSpec> mark_lines(LaneMarkType m, bool right_side, double o) {
       return right_side ? std::vector<LineSpec>{{o, true, true}, {-o, false, true}}
                         : std::vector<LineSpec>{{o, false, true}, {-o, true, true}};
     case L::None:
-    case L::Unknown:
-      return {};
+    case L::Unknown: return {};
   }
   return {};
 }
@@ -138,12 +133,9 @@ Rgb mark_rgb(LaneMarkType m, const TextureParams& p) {
     case L::DoubleDashYellow:
     case L::SolidYellow:
     case L::SolidDashYellow:
-    case L::DashSolidYellow:
-      return p.yellow_paint;
-    case L::SolidBlue:
-      return p.blue_paint;
-    default:
-      return p.white_paint;
+    case L::DashSolidYellow: return p.yellow_paint;
+    case L::SolidBlue: return p.blue_paint;
+    default: return p.white_paint;
   }
 }
 

@@ -331,12 +331,9 @@ INSTANTIATE_TEST_SUITE_P(Codecs, FeatherRoundTrip,
                          ::testing::Values(Compression::None, Compression::Lz4Frame, Compression::Zstd),
                          [](const auto& info) {
                            switch (info.param) {
-                             case Compression::None:
-                               return std::string("None");
-                             case Compression::Lz4Frame:
-                               return std::string("Lz4Frame");
-                             case Compression::Zstd:
-                               return std::string("Zstd");
+                             case Compression::None: return std::string("None");
+                             case Compression::Lz4Frame: return std::string("Lz4Frame");
+                             case Compression::Zstd: return std::string("Zstd");
                            }
                            return std::string("Unknown");
                          });

@@ -215,27 +215,13 @@ TEST(RealMapPerturb, InvariantsOnEveryFrame) {
         EXPECT_FALSE(p.change_box.isEmpty());
       }
       switch (p.type) {
-        case ChangeType::DeleteCrosswalk:
-          check_delete_crosswalk(base, p);
-          break;
-        case ChangeType::InsertCrosswalk:
-          check_insert_crosswalk(base, p);
-          break;
-        case ChangeType::ChangeLaneMarkingColor:
-          check_retype(base, p, true);
-          break;
-        case ChangeType::ChangeLaneBoundaryDashSolid:
-          check_retype(base, p, false);
-          break;
-        case ChangeType::DeleteLaneMarking:
-          check_delete_marking(base, p);
-          break;
-        case ChangeType::AddBikeLane:
-          check_bike_lane(base, p);
-          break;
-        case ChangeType::NoChange:
-          ADD_FAILURE();
-          break;
+        case ChangeType::DeleteCrosswalk: check_delete_crosswalk(base, p); break;
+        case ChangeType::InsertCrosswalk: check_insert_crosswalk(base, p); break;
+        case ChangeType::ChangeLaneMarkingColor: check_retype(base, p, true); break;
+        case ChangeType::ChangeLaneBoundaryDashSolid: check_retype(base, p, false); break;
+        case ChangeType::DeleteLaneMarking: check_delete_marking(base, p); break;
+        case ChangeType::AddBikeLane: check_bike_lane(base, p); break;
+        case ChangeType::NoChange: ADD_FAILURE(); break;
       }
     }
   }
