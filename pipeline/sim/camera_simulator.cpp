@@ -41,8 +41,8 @@ constexpr int kTile = 16;  // pixels per side of a TBB work item
 // One Embree packet is 16 consecutive pixels of one image row: lane i = pixel (px + i, py). On
 // the ground a row of pixels spreads much less than a column does (a row step moves the hit
 // along the line of sight, by d^2 / (h f) at distance d from a camera h above the ground), so a
-// row packet touches fewer BVH leaves than a 4 x 4 one and is more often all sky: 11 % less
-// casting time than 4 x 4 packets (BM_RingCastOnly, measured when the shape was chosen).
+// row packet touches fewer BVH leaves than a 4 x 4 one and is more often all sky (the measured
+// difference is in docs/stages/simulate.md, Performance).
 constexpr int kLanes = 16;
 
 /// Square roots of 16 non-negative floats. std::sqrt keeps errno semantics, which stops the

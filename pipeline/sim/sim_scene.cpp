@@ -142,11 +142,7 @@ RayHit SimScene::make_hit(bool hit, float t, float ngx, float ngy, float ngz, un
 
 bool SimScene::slipped(const float* o, const float* d, bool hit, unsigned geom, const float* ng,
                        float t_end) const {
-  if (hit) {
-    // The ground seen from below: the ray is under the surface.
-    return geom == ground_geom_ &&
-           (ng[2] >= 0 ? 1.0f : -1.0f) * (ng[0] * d[0] + ng[1] * d[1] + ng[2] * d[2]) > 0;
-  }
+  if (hit) return ground_from_below(geom, ng[0], ng[1], ng[2], d[0], d[1], d[2]);
   if (d[2] >= 0) return false;
   // Where the missed ray ends over the grid: at its far limit, where it leaves the grid's
   // rectangle, or where it passes below the lowest vertex, whichever comes first (pulled back
@@ -216,10 +212,10 @@ void SimScene::repair_slips(RTCRayHit16& rh, const int* mask, const float* t_far
   // below can have slipped; most packets have neither.
   bool any = false;
   for (int i = 0; i < 16; ++i) {
+    const bool from_below =
+        ground_from_below(rh.hit.geomID[i], rh.hit.Ng_x[i], rh.hit.Ng_y[i], rh.hit.Ng_z[i], rh.ray.dir_x[i],
+                          rh.ray.dir_y[i], rh.ray.dir_z[i]);
     const bool hit = rh.hit.geomID[i] != RTC_INVALID_GEOMETRY_ID;
-    const float facing = rh.hit.Ng_x[i] * rh.ray.dir_x[i] + rh.hit.Ng_y[i] * rh.ray.dir_y[i] +
-                         rh.hit.Ng_z[i] * rh.ray.dir_z[i];
-    const bool from_below = rh.hit.geomID[i] == ground_geom_ && (rh.hit.Ng_z[i] >= 0 ? facing : -facing) > 0;
     any = any || (mask[i] && (hit ? from_below : rh.ray.dir_z[i] < 0));
   }
   if (!any) return;

@@ -73,6 +73,12 @@ class SimScene {
  private:
   RayHit make_hit(bool hit, float t, float ngx, float ngy, float ngz, unsigned geom, unsigned prim,
                   const Eigen::Vector3d& origin, const Eigen::Vector3d& dir) const;
+  /// True when the hit (geometry `geom`, geometric normal ng) is the ground seen from below
+  /// along direction d: the ray is under the surface.
+  bool ground_from_below(unsigned geom, float ngx, float ngy, float ngz, float dx, float dy, float dz) const {
+    const float facing = ngx * dx + ngy * dy + ngz * dz;
+    return geom == ground_geom_ && (ngz >= 0 ? facing : -facing) > 0;
+  }
   /// True when a ray from local origin `o` along unit `d`, cast up to `t_end`, that found (`hit`,
   /// geometry `geom`, normal `ng`) must have slipped through the ground (see the file comment).
   bool slipped(const float* o, const float* d, bool hit, unsigned geom, const float* ng, float t_end) const;
