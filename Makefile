@@ -1,8 +1,9 @@
 # tbvgen — the two commands:
 #   make demo    install what is missing, build, simulate a procedural-town log, regenerate its corpus
 #   make test    install what is missing, build, run every test
-# Other targets: build, asan (tests under ASan+UBSan), fuzz, bench, format, tidy, clean,
-# and corpus (see "Corpus regeneration" below and docs/architecture.md).
+# Other targets: build, asan (tests under ASan+UBSan), fuzz, bench, bench-corpus (the corpus
+# cost on two fixed logs, docs/performance.md), format, tidy, clean, and corpus (see "Corpus
+# regeneration" below and docs/architecture.md).
 
 SHELL := /bin/bash
 BUILD ?= build
@@ -12,7 +13,7 @@ BIN := $(BUILD)/bin
 
 DEMO_OUT ?= demo-out
 
-.PHONY: all deps build test asan fuzz bench demo format tidy clean help
+.PHONY: all deps build test asan fuzz bench bench-corpus demo format tidy clean help
 .DEFAULT_GOAL := help
 
 help:
@@ -50,6 +51,12 @@ fuzz: deps
 
 demo: build
 	@BUILD=$(BUILD) scripts/demo.sh $(DEMO_OUT)
+
+# Per stage CPU, wall and peak RSS per frame on two simulated logs, the floors and shard bytes
+# (scripts/bench-corpus.sh; BENCH_DIR keeps the simulated logs between runs).
+BENCH_DIR ?= $(BUILD)/bench-corpus
+bench-corpus: build
+	@BUILD=$(BUILD) scripts/bench-corpus.sh $(BENCH_DIR)
 
 bench: build
 	@for b in $(BIN)/tbv_bench_*; do echo "== $$b"; $$b --benchmark_repetitions=5 --benchmark_report_aggregates_only=true || exit 1; done
@@ -104,8 +111,11 @@ log_id = $(notdir $(1))
 stamp = $(OUT)/$(call log_id,$(1))/.tbv/$(2).stamp
 FINAL_STAMPS := $(foreach d,$(LOG_DIRS),$(call stamp,$(d),shard))
 
-.PHONY: corpus log manifest corpus-check FORCE
+.PHONY: corpus log manifest corpus-check print-log-stages FORCE
 FORCE:
+
+print-log-stages:
+	@echo $(LOG_STAGES)
 
 corpus-check:
 	@if [ -z "$(strip $(LOG_DIRS))" ]; then echo "make corpus: no logs found (set LOGS=<dataset root or list file>, or LOG=<dir>)" >&2; exit 2; fi

@@ -12,7 +12,7 @@ packages=(
   cmake g++ make pkg-config python3
   libopencv-dev libembree-dev libeigen3-dev libopenimageio-dev openimageio-tools libdraco-dev libtbb-dev
   nlohmann-json3-dev libcli11-dev libyaml-cpp-dev libspdlog-dev libfmt-dev
-  liblz4-dev libzstd-dev libturbojpeg0-dev libarchive-dev libflatbuffers-dev
+  liblz4-dev libzstd-dev libturbojpeg0-dev libdeflate-dev libspng-dev libarchive-dev libflatbuffers-dev
   libgtest-dev libgmock-dev libbenchmark-dev
   clang libclang-rt-14-dev
   python3-torch python3-torchvision python3-pil python3-numpy

@@ -39,7 +39,7 @@ if(TARGET tbv_render)
   tbv_add_unit_tests(render LIBS tbv_render)
 endif()
 if(TARGET tbv_perturb)
-  tbv_add_unit_tests(perturb LIBS tbv_perturb)
+  tbv_add_unit_tests(perturb LIBS tbv_perturb tbv_sim)  # tbv_sim: the procedural town's map
 endif()
 if(TARGET tbv_egoview)
   tbv_add_unit_tests(egoview LIBS tbv_egoview)

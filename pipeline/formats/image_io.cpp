@@ -11,6 +11,7 @@
 
 #include "core/error.h"
 #include "core/files.h"
+#include "formats/png_writer.h"
 
 namespace tbv::image {
 namespace {
@@ -136,26 +137,11 @@ std::string encode_jpeg(const cv::Mat& rgb, int quality) {
 }
 
 std::string encode_png(const cv::Mat& image, int compression) {
-  TBV_CHECK(!image.empty() && (image.depth() == CV_8U || image.depth() == CV_16U) &&
-                (image.channels() == 1 || image.channels() == 3 || image.channels() == 4),
-            "encode_png", "need a non-empty 8/16-bit gray, RGB or RGBA image (type {})", image.type());
-  TBV_CHECK(compression >= 0 && compression <= 9, "encode_png", "compression {} is not in 0..9", compression);
-  // Level 1 keeps OpenCV's own default, zlib level 1 with the Z_RLE strategy: on flat-colour
-  // map rasters it is both the fastest and (measured, docs/stages/rasterize.md) about as small
-  // as level 1 with the default strategy. Setting IMWRITE_PNG_COMPRESSION alone would silently
-  // switch the strategy to Z_DEFAULT_STRATEGY, so the strategy is always given explicitly.
-  const int strategy = compression <= 1 ? cv::IMWRITE_PNG_STRATEGY_RLE : cv::IMWRITE_PNG_STRATEGY_DEFAULT;
-  const std::vector<int> params = {cv::IMWRITE_PNG_COMPRESSION, compression, cv::IMWRITE_PNG_STRATEGY,
-                                   strategy};
-  std::vector<unsigned char> buffer;
-  try {
-    if (!cv::imencode(".png", swap_red_blue(image), buffer, params)) {
-      fail("encode_png", "cv::imencode failed");
-    }
-  } catch (const cv::Exception& e) {
-    fail("encode_png", "cv::imencode failed: {}", e.what());
-  }
-  return std::string(buffer.begin(), buffer.end());
+  TBV_CHECK(compression >= 0 && compression <= 12, "encode_png", "compression {} is not in 0..12",
+            compression);
+  png::EncodeOptions options;
+  options.level = compression;
+  return png::encode(image, options);
 }
 
 cv::Mat decode_png(std::string_view bytes, const std::string& where) {
@@ -175,12 +161,29 @@ cv::Mat decode_png(std::string_view bytes, const std::string& where) {
   return swap_red_blue(decoded);
 }
 
+cv::Mat decode_gray_png(std::string_view bytes, const std::string& where) {
+  const cv::Mat decoded = decode_png(bytes, where);
+  if (decoded.type() == CV_8UC1) return decoded;
+  TBV_CHECK(decoded.type() == CV_8UC3, where, "not an 8-bit gray image (type {})", decoded.type());
+  // A gray palette PNG comes back as RGB with three equal channels.
+  std::vector<cv::Mat> channels;
+  cv::split(decoded, channels);
+  TBV_CHECK(
+      cv::countNonZero(channels[0] != channels[1]) == 0 && cv::countNonZero(channels[0] != channels[2]) == 0,
+      where, "not a gray image (its colours are not all gray)");
+  return channels[0];
+}
+
 void write_jpeg(const std::filesystem::path& path, const cv::Mat& rgb, int quality) {
   write_file_atomic(path, encode_jpeg(rgb, quality));
 }
 
 void write_png(const std::filesystem::path& path, const cv::Mat& image, int compression) {
   write_file_atomic(path, encode_png(image, compression));
+}
+
+cv::Mat read_gray_png(const std::filesystem::path& path) {
+  return decode_gray_png(read_file(path), path.string());
 }
 
 cv::Mat read_image(const std::filesystem::path& path) {

@@ -22,6 +22,17 @@ std::vector<Perturbation> perturb_frame(const LocalMap& base, const PerturbOptio
   return out;
 }
 
+cv::Range dirty_rows(const Perturbation& p, const BevCanvas& canvas, double margin_m) {
+  const int n = canvas.size_px();
+  if (p.change_box.isEmpty()) return {0, n};
+  // City +y is image up: the box's top edge (max y) gives the first row.
+  const double top = canvas.city_to_pixel({p.change_box.min().x(), p.change_box.max().y() + margin_m}).y();
+  const double bottom = canvas.city_to_pixel({p.change_box.min().x(), p.change_box.min().y() - margin_m}).y();
+  const double first = std::floor(top - 0.5), last = std::ceil(bottom + 0.5);
+  if (!(first < n) || !(last >= 0)) return {0, 0};  // entirely off the canvas: nothing to redraw
+  return {static_cast<int>(std::max(0.0, first)), static_cast<int>(std::min<double>(n, last + 1))};
+}
+
 void PerturbYields::add_frame(const std::vector<Perturbation>& frame) {
   ++frames_;
   ++examples_[class_index(ChangeType::NoChange)];

@@ -21,6 +21,11 @@ std::vector<Perturbation> perturb_frame(const LocalMap& base, const PerturbOptio
                                         const std::string& log_id, std::int64_t timestamp_ns,
                                         const std::string& perturb_config_hash);
 
+/// The pixel rows of `canvas` where the negative of `p` can differ from its positive: the rows of
+/// its change box grown by `margin_m` (strokes, round caps and the anti-aliasing fringe of the
+/// changed entities stay within 0.3 m of their geometry). All rows when the box is empty.
+cv::Range dirty_rows(const Perturbation& p, const BevCanvas& canvas, double margin_m = 1.0);
+
 /// Frames x change type counts of one log (the paper's Appendix J table).
 class PerturbYields {
  public:

@@ -9,6 +9,7 @@
 #include "core/config.h"
 #include "core/files.h"
 #include "formats/image_io.h"
+#include "formats/png_writer.h"
 #include "perturb/frame_perturber.h"
 #include "render/bev_canvas.h"
 #include "render/map_rasterizer.h"
@@ -27,7 +28,8 @@ double ms_since(Clock::time_point start) {
 struct FrameResult {
   PerturbYields yields;
   double perturb_ms = 0.0;
-  double raster_ms = 0.0;
+  double raster_ms = 0.0;  // the positive and the negatives
+  double write_ms = 0.0;   // PNG encode + atomic write of the negatives
   int rasters = 0;
 };
 
@@ -62,6 +64,11 @@ StageOutcome PerturbStage::run(const StageContext& context) {
     const LocalMap base = LocalMap::build(in.map, ego, local_options, &in.index);
     const std::vector<Perturbation> changes = perturb_frame(base, options, context.log_id, ts, config_hash);
     r.perturb_ms = ms_since(start);
+    // The positive once, in memory (the stage reads no other stage's rasters); each negative is
+    // redrawn only in the rows its change can reach and is byte-identical to a full render.
+    start = Clock::now();
+    const cv::Mat positive = rasterizer.render(base, canvas);
+    r.raster_ms += ms_since(start);
     std::vector<cv::Mat> rasters(changes.size());
     for (std::size_t c = 0; c < changes.size(); ++c) {
       const Perturbation& p = changes[c];
@@ -70,25 +77,28 @@ StageOutcome PerturbStage::run(const StageContext& context) {
                         sidecar_json(p, context.log_id, ts, ego).dump(2) + "\n");
       if (!p.ok) continue;
       start = Clock::now();
-      rasters[c] = rasterizer.render(p.map, canvas);
+      rasters[c] = rasterizer.render_rows(p.map, canvas, positive, dirty_rows(p, canvas));
       r.raster_ms += ms_since(start);
       ++r.rasters;
-      image::write_png(context.staging_dir / (stem + ".map.png"), rasters[c]);
+      start = Clock::now();
+      image::write_png(context.staging_dir / (stem + ".map.png"), rasters[c], png::kFlatRasterLevel);
+      r.write_ms += ms_since(start);
     }
     if (preview_) {
-      const cv::Mat sheet = contact_sheet(rasterizer.render(base, canvas), changes, rasters, canvas);
+      const cv::Mat sheet = contact_sheet(positive, changes, rasters, canvas);
       image::write_png(context.staging_dir / "preview" / frame_file_name(ts, ".contact.png"), sheet, 9);
     }
     r.yields.add_frame(changes);
   });
 
   PerturbYields yields;
-  double perturb_ms = 0.0, raster_ms = 0.0;
+  double perturb_ms = 0.0, raster_ms = 0.0, write_ms = 0.0;
   int rasters = 0;
   for (const FrameResult& r : results) {
     yields.merge(r.yields);
     perturb_ms += r.perturb_ms;
     raster_ms += r.raster_ms;
+    write_ms += r.write_ms;
     rasters += r.rasters;
   }
   write_file_atomic(context.staging_dir / "yields.json", yields.to_json(context.log_id).dump(2) + "\n");
@@ -98,9 +108,10 @@ StageOutcome PerturbStage::run(const StageContext& context) {
   outcome.inputs = in.inputs;
   outcome.summary = yields.summary_json();
   const double n = frames.empty() ? 1.0 : static_cast<double>(frames.size());
-  outcome.summary_line =
-      fmt::format("{} frames, {} negatives, {:.1f} ms per frame for the six changes, {:.1f} ms per raster",
-                  frames.size(), rasters, perturb_ms / n, rasters == 0 ? 0.0 : raster_ms / rasters);
+  outcome.summary_line = fmt::format(
+      "{} frames, {} negatives; per frame: {:.1f} ms for the six changes, {:.1f} ms drawing the positive and "
+      "the negatives' changed rows, {:.1f} ms encoding and writing the negatives",
+      frames.size(), rasters, perturb_ms / n, raster_ms / n, write_ms / n);
   return outcome;
 }
 

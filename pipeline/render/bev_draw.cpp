@@ -43,16 +43,24 @@ bool to_pixels(const BevCanvas& canvas, const Polyline2& city, Polyline2& pixels
   return true;
 }
 
-// True if the bounding box of the points misses `box` entirely.
-bool bbox_misses(const Polyline2& pixels, const PixelBox& box) {
-  double min_x = pixels.front().x(), max_x = min_x, min_y = pixels.front().y(), max_y = min_y;
+struct Bounds {
+  double min_x, max_x, min_y, max_y;
+};
+
+Bounds bounds_of(const Polyline2& pixels) {
+  Bounds b{pixels.front().x(), pixels.front().x(), pixels.front().y(), pixels.front().y()};
   for (const auto& p : pixels) {
-    min_x = std::min(min_x, p.x());
-    max_x = std::max(max_x, p.x());
-    min_y = std::min(min_y, p.y());
-    max_y = std::max(max_y, p.y());
+    b.min_x = std::min(b.min_x, p.x());
+    b.max_x = std::max(b.max_x, p.x());
+    b.min_y = std::min(b.min_y, p.y());
+    b.max_y = std::max(b.max_y, p.y());
   }
-  return max_x < box.lo || min_x > box.hi || max_y < box.lo || min_y > box.hi;
+  return b;
+}
+
+// True if the bounding box misses `box` entirely.
+bool bbox_misses(const Bounds& b, const PixelBox& box) {
+  return b.max_x < box.lo || b.min_x > box.hi || b.max_y < box.lo || b.min_y > box.hi;
 }
 
 bool all_inside(const Polyline2& pixels, const PixelBox& box) {
@@ -177,6 +185,7 @@ std::unique_ptr<CoverageRaster> acquire_raster(int width, int height) {
 
 void release_raster(std::unique_ptr<CoverageRaster> raster) {
   if (!raster->clean()) raster->clear();
+  raster->set_row_window(0, raster->height() - 1);
   spare_raster = std::move(raster);
 }
 
@@ -206,13 +215,26 @@ Polyline2 clip_ring_to_box(const Polyline2& ring, double lo, double hi) {
   return out;
 }
 
-BevPainter::BevPainter(cv::Mat& image, const BevCanvas& canvas, EdgeMode edges)
-    : image_(image), canvas_(canvas), edges_(edges) {
+BevPainter::BevPainter(cv::Mat& image, const BevCanvas& canvas, EdgeMode edges, cv::Range rows)
+    : image_(image),
+      canvas_(canvas),
+      edges_(edges),
+      rows_(rows == cv::Range::all() ? cv::Range(0, image.rows) : rows) {
   TBV_CHECK((image.type() == CV_8UC3 || image.type() == CV_8UC1) && image.rows == canvas.size_px() &&
                 image.cols == canvas.size_px(),
             "bev painter", "image must be CV_8UC3 or CV_8UC1 of {0}x{0} (got type {1}, {2}x{3})",
             canvas.size_px(), image.type(), image.cols, image.rows);
-  if (edges_ == EdgeMode::AntiAliased) coverage_ = acquire_raster(image.cols, image.rows);
+  TBV_CHECK(edges_ == EdgeMode::AntiAliased || rows_ == cv::Range(0, image.rows), "bev painter",
+            "a row window needs anti-aliased edges");
+  if (edges_ == EdgeMode::AntiAliased) {
+    coverage_ = acquire_raster(image.cols, image.rows);
+    coverage_->set_row_window(rows_.start, rows_.end - 1);
+  }
+}
+
+bool BevPainter::misses_rows(double min_y, double max_y) const {
+  // Pixel row r spans [r - 0.5, r + 0.5); two rows of slack keep this a pure shortcut.
+  return max_y < rows_.start - 2.0 || min_y > rows_.end + 1.0;
 }
 
 BevPainter::~BevPainter() {
@@ -228,7 +250,9 @@ int BevPainter::fill_polygons(const std::vector<Polyline2>& rings, Rgb colour) {
   int reached = 0;
   Polyline2 pixels;
   for (const Polyline2& ring : rings) {
-    if (ring.size() < 3 || !to_pixels(canvas_, ring, pixels) || bbox_misses(pixels, box)) continue;
+    if (ring.size() < 3 || !to_pixels(canvas_, ring, pixels)) continue;
+    const Bounds bounds = bounds_of(pixels);
+    if (bbox_misses(bounds, box) || misses_rows(bounds.min_y, bounds.max_y)) continue;
     if (!all_inside(pixels, box)) pixels = clip_ring_to_box(pixels, box.lo, box.hi);
     if (pixels.size() < 3) continue;
     ++reached;
@@ -250,7 +274,8 @@ bool BevPainter::stroke_polyline(const Polyline2& polyline, Rgb colour, double w
   if (polyline.size() < 2 || !(width_px > 0.0) || !to_pixels(canvas_, polyline, pixels)) return false;
   const double radius = 0.5 * width_px;
   const PixelBox box = clip_box(canvas_, kClipMarginPx + radius);
-  if (bbox_misses(pixels, box)) return false;
+  const Bounds bounds = bounds_of(pixels);
+  if (bbox_misses(bounds, box) || misses_rows(bounds.min_y - radius, bounds.max_y + radius)) return false;
   const std::vector<Polyline2> runs = visible_runs(pixels, box);
   if (runs.empty()) return false;
   if (!coverage_) {

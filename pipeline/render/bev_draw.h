@@ -27,7 +27,10 @@ enum class EdgeMode : std::uint8_t { AntiAliased, Hard };
 class BevPainter {
  public:
   /// `image` must outlive the painter and be CV_8UC3 or CV_8UC1 of canvas.size_px() squared.
-  BevPainter(cv::Mat& image, const BevCanvas& canvas, EdgeMode edges = EdgeMode::AntiAliased);
+  /// `rows` (AntiAliased only) restricts drawing to those pixel rows: each of them comes out
+  /// exactly as when drawing everything (CoverageRaster::set_row_window), the others untouched.
+  BevPainter(cv::Mat& image, const BevCanvas& canvas, EdgeMode edges = EdgeMode::AntiAliased,
+             cv::Range rows = cv::Range::all());
   ~BevPainter();
   BevPainter(const BevPainter&) = delete;
   BevPainter& operator=(const BevPainter&) = delete;
@@ -46,9 +49,13 @@ class BevPainter {
   EdgeMode edges() const { return edges_; }
 
  private:
+  /// True when pixels with this bounding box (pixel rows min_y .. max_y) cannot reach a drawn row.
+  bool misses_rows(double min_y, double max_y) const;
+
   cv::Mat& image_;
   BevCanvas canvas_;
   EdgeMode edges_;
+  cv::Range rows_;
   std::unique_ptr<CoverageRaster> coverage_;  // AntiAliased only
 };
 

@@ -45,7 +45,9 @@ CoverageRaster::CoverageRaster(int width, int height)
       delta_row_lo_(INT_MAX),
       delta_row_hi_(-1),
       shape_row_lo_(INT_MAX),
-      shape_row_hi_(-1) {
+      shape_row_hi_(-1),
+      window_lo_(0),
+      window_hi_(height - 1) {
   TBV_CHECK(width > 0 && height > 0, "coverage raster", "size {}x{} is empty", width, height);
 }
 
@@ -81,8 +83,8 @@ void CoverageRaster::add_edge(const Eigen::Vector2d& a_px, const Eigen::Vector2d
   const Eigen::Vector2d& top = a.y() < b.y() ? a : b;
   const Eigen::Vector2d& bottom = a.y() < b.y() ? b : a;
   const double dx_dy = (bottom.x() - top.x()) / (bottom.y() - top.y());
-  const int row_first = std::max(0, static_cast<int>(std::floor(top.y())));
-  const int row_last = std::min(height_ - 1, static_cast<int>(std::ceil(bottom.y())) - 1);
+  const int row_first = std::max(window_lo_, static_cast<int>(std::floor(top.y())));
+  const int row_last = std::min(window_hi_, static_cast<int>(std::ceil(bottom.y())) - 1);
   for (int row = row_first; row <= row_last; ++row) {
     const double y0 = std::max(top.y(), static_cast<double>(row));
     const double y1 = std::min(bottom.y(), row + 1.0);
@@ -134,6 +136,11 @@ void CoverageRaster::commit_max() {
   }
   delta_row_lo_ = INT_MAX;
   delta_row_hi_ = -1;
+}
+
+void CoverageRaster::set_row_window(int first_row, int last_row) {
+  window_lo_ = std::clamp(first_row, 0, height_ - 1);
+  window_hi_ = std::clamp(last_row, window_lo_ - 1, height_ - 1);
 }
 
 float CoverageRaster::coverage(int col, int row) const {

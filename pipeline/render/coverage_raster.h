@@ -43,6 +43,12 @@ class CoverageRaster {
   /// The current shape's coverage of pixel (col, row), in [0, 1] (for tests; committed
   /// primitives only).
   float coverage(int col, int row) const;
+  /// Restricts every later primitive to rows [first_row, last_row] (clamped to the image; the
+  /// whole image by default). Each row's coverage depends only on the edges that cross it, so
+  /// rows inside the window come out exactly as without it; rows outside are not touched.
+  void set_row_window(int first_row, int last_row);
+  int first_row() const { return window_lo_; }
+  int last_row() const { return window_hi_; }
   /// True when nothing is pending (every composite() leaves the raster clean).
   bool clean() const { return delta_row_hi_ < 0 && shape_row_hi_ < 0; }
   /// Drops everything pending (after an interrupted shape).
@@ -63,6 +69,7 @@ class CoverageRaster {
   std::vector<int> shape_lo_, shape_hi_;  // touched cell span per row (shape)
   int delta_row_lo_, delta_row_hi_;
   int shape_row_lo_, shape_row_hi_;
+  int window_lo_, window_hi_;  // rows drawn (set_row_window)
 };
 
 }  // namespace tbv

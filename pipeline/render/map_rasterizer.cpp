@@ -38,12 +38,39 @@ cv::Mat MapRasterizer::render(const VectorMap& map, const BevCanvas& canvas, con
                               RasterStats* stats) const {
   cv::Mat image(canvas.cv_size(), CV_8UC3, cv::Scalar::all(0));
   BevPainter painter(image, canvas, edge_mode(options_));
+  draw_layers(painter, map, flags, stats);
+  return image;
+}
+
+void MapRasterizer::draw_layers(BevPainter& painter, const VectorMap& map, const RenderFlags& flags,
+                                RasterStats* stats) const {
   draw_drivable_areas(painter, map, stats);
   draw_lane_polygons(painter, map, stats);
   draw_lane_boundaries(painter, map, flags, stats);
   if (options_.draw_stop_lines) draw_stop_lines(painter, map, stats);
   draw_crosswalks(painter, map, stats);
+}
+
+cv::Mat MapRasterizer::render_rows(const VectorMap& map, const BevCanvas& canvas, const RenderFlags& flags,
+                                   const cv::Mat& outside, cv::Range rows) const {
+  TBV_CHECK(outside.type() == CV_8UC3 && outside.size() == canvas.cv_size(), "render_rows",
+            "the outside raster must be CV_8UC3 of the canvas size (type {}, {}x{})", outside.type(),
+            outside.cols, outside.rows);
+  rows = cv::Range(std::clamp(rows.start, 0, canvas.size_px()), std::clamp(rows.end, 0, canvas.size_px()));
+  if (!options_.anti_alias) return render(map, canvas, flags);
+  cv::Mat image = outside.clone();
+  if (rows.empty()) return image;
+  image.rowRange(rows).setTo(cv::Scalar::all(0));
+  BevPainter painter(image, canvas, EdgeMode::AntiAliased, rows);
+  draw_layers(painter, map, flags, nullptr);
   return image;
+}
+
+cv::Mat MapRasterizer::render_rows(const LocalMap& local, const BevCanvas& canvas, const cv::Mat& outside,
+                                   cv::Range rows) const {
+  RenderFlags flags;
+  const VectorMap map = vector_map_of(local, &flags);
+  return render_rows(map, canvas, flags, outside, rows);
 }
 
 cv::Mat MapRasterizer::render(const LocalMap& local, const BevCanvas& canvas, RasterStats* stats) const {

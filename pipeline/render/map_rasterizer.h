@@ -4,8 +4,8 @@
 //   0 background black, 1 drivable areas, 2 lane polygons, 3 lane boundaries (per lane in map
 //   order: right then left, each only if flagged), 4 stop lines (intersection lanes),
 //   5 crosswalks (striped).
-// Every edge is anti-aliased and sub-pixel accurate (OpenCV LINE_AA with fractional-bit
-// vertices), geometry is clipped to the canvas, and the output is deterministic.
+// Every edge is anti-aliased and sub-pixel accurate (exact-area coverage), geometry is clipped
+// to the canvas, and the output is deterministic.
 // Conventions and deviations from the reference: docs/stages/rasterize.md.
 #include <opencv2/core.hpp>
 
@@ -68,6 +68,16 @@ class MapRasterizer {
   /// The same for a LocalMap: its lanes (with their render flags), crossings and drivable areas.
   cv::Mat render(const LocalMap& local, const BevCanvas& canvas, RasterStats* stats = nullptr) const;
 
+  /// render(map, canvas, flags) redrawn only in the pixel rows `rows`, every other row copied from
+  /// `outside` (the raster of a map that differs from `map` only inside those rows, e.g. the
+  /// positive of a negative). A row's pixels depend only on the geometry crossing that row, so
+  /// the result is byte-identical to the full render (tested for every change type); it costs
+  /// the share of rows redrawn. Hard-edged mode renders in full.
+  cv::Mat render_rows(const VectorMap& map, const BevCanvas& canvas, const RenderFlags& flags,
+                      const cv::Mat& outside, cv::Range rows) const;
+  cv::Mat render_rows(const LocalMap& local, const BevCanvas& canvas, const cv::Mat& outside,
+                      cv::Range rows) const;
+
   // The layers, each drawn through a painter on the canvas image (render() calls them in this
   // order). Public so that previews and tests can compose them.
   void draw_drivable_areas(BevPainter& painter, const VectorMap& map, RasterStats* stats = nullptr) const;
@@ -85,6 +95,9 @@ class MapRasterizer {
   const MapRasterOptions& options() const { return options_; }
 
  private:
+  void draw_layers(BevPainter& painter, const VectorMap& map, const RenderFlags& flags,
+                   RasterStats* stats) const;
+
   MapRasterOptions options_;
 };
 

@@ -11,6 +11,7 @@
 #include "core/error.h"
 #include "core/files.h"
 #include "formats/image_io.h"
+#include "formats/png_writer.h"
 #include "labels/annotations.h"
 #include "labels/frame_labels.h"
 #include "render/bev_canvas.h"
@@ -114,7 +115,8 @@ StageOutcome RasterizeStage::run(const StageContext& context) {
     const LocalMap local = LocalMap::build(in.map, ego, local_options, &in.index);
     const cv::Mat raster = rasterizer.render(local, BevCanvas(ego, spec));
     ms[i] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
-    image::write_png(context.staging_dir / frame_file_name(frames[i].timestamp_ns, ".map.png"), raster);
+    image::write_png(context.staging_dir / frame_file_name(frames[i].timestamp_ns, ".map.png"), raster,
+                     png::kFlatRasterLevel);
     if (preview_)
       image::write_png(context.staging_dir / "preview" / frame_file_name(frames[i].timestamp_ns, ".map.png"),
                        downscale(raster, kPreviewPx), 9);

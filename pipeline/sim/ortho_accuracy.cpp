@@ -100,7 +100,7 @@ std::vector<FrameAccuracy> measure_ortho_accuracy(const fs::path& out_root, cons
     const std::string ts = std::to_string(frame.timestamp_ns);
     const fs::path ortho = out_root / log_id / "ortho";
     const cv::Mat sensor = image::read_image(ortho / (ts + ".sensor.jpg"));
-    const cv::Mat valid = image::read_image(ortho / (ts + ".valid.png"));
+    const cv::Mat valid = image::read_gray_png(ortho / (ts + ".valid.png"));
     const BevCanvas canvas(Eigen::Vector2d(frame.city_SE3_ego.tx, frame.city_SE3_ego.ty), spec);
     TBV_CHECK(sensor.rows == canvas.size_px() && valid.rows == canvas.size_px(), (ortho / ts).string(),
               "orthoimage is {} px, the canvas {} px", sensor.rows, canvas.size_px());

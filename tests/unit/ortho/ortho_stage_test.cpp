@@ -69,7 +69,7 @@ TEST(OrthoStageEndToEnd, SimulatedLogIsCoveredAndShowsThePaint) {
   const BevCanvas canvas(Eigen::Vector2d(frame.city_SE3_ego.tx, frame.city_SE3_ego.ty));
   const cv::Mat rgb = image::read_image(ortho / fmt::format("{}.sensor.jpg", frame.timestamp_ns));
   const fs::path valid_path = ortho / fmt::format("{}.valid.png", frame.timestamp_ns);
-  const cv::Mat valid = image::decode_png(read_file(valid_path), valid_path.string());
+  const cv::Mat valid = image::decode_gray_png(read_file(valid_path), valid_path.string());
   ASSERT_EQ(valid.type(), CV_8U);
   const VectorMap map = VectorMap::load_file(find_map_file(log_dir));
   auto brightness = [&](const cv::Point& p) {

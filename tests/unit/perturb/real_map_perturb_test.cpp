@@ -9,6 +9,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <iostream>
+#include <map>
 
 #include "core/files.h"
 #include "core/hash.h"
@@ -249,6 +250,36 @@ TEST(RealMapPerturb, NegativesDifferOnlyNearTheChange) {
     }
   }
   EXPECT_GT(compared, 0);
+}
+
+// tbv-perturb redraws a negative only in its dirty rows over the positive: on every frame and
+// every change type that must equal the full render of the negative, pixel for pixel.
+TEST(RealMapPerturb, RowRenderedNegativesEqualFullRenders) {
+  TBV_REQUIRE_SAMPLE_DATA(data);
+  const RealLog& log = real_log(data);
+  const MapRasterizer rasterizer;
+  std::map<ChangeType, int> compared;
+  double rows_redrawn = 0.0;
+  for (const Frame& f : log.frames) {
+    SCOPED_TRACE(f.timestamp_ns);
+    const BevCanvas canvas(f.ego);
+    const cv::Mat positive = rasterizer.render(base_map(log, f), canvas);
+    for (const Perturbation& p : perturb(log, f)) {
+      if (!p.ok) continue;
+      const cv::Range rows = dirty_rows(p, canvas);
+      const cv::Mat full = rasterizer.render(p.map, canvas);
+      const cv::Mat redrawn = rasterizer.render_rows(p.map, canvas, positive, rows);
+      EXPECT_EQ(cv::norm(full, redrawn, cv::NORM_INF), 0.0)
+          << to_string(p.type) << " rows " << rows.start << ".." << rows.end;
+      ++compared[p.type];
+      rows_redrawn += rows.size();
+    }
+  }
+  for (const ChangeType type : kSyntheticChanges) EXPECT_GT(compared[type], 0) << to_string(type);
+  int total = 0;
+  for (const auto& [type, n] : compared) total += n;
+  std::cout << total << " negatives compared, " << 100.0 * rows_redrawn / (total * 2001.0)
+            << " % of the rows redrawn on average\n";
 }
 
 TEST(RealMapPerturb, SameResultsWhateverTheThreadsAndOrder) {

@@ -1,6 +1,7 @@
 #include "render/coverage_raster.h"
 
 #include <gtest/gtest.h>
+#include <opencv2/core.hpp>
 
 namespace tbv {
 namespace {
@@ -51,6 +52,27 @@ TEST(CoverageRaster, AbuttingRingsJoinWithoutASeamAndBlendOnce) {
   EXPECT_EQ(gray.at<uchar>(2, 3), 150);
   EXPECT_EQ(gray.at<uchar>(2, 1), 200);
   EXPECT_EQ(gray.at<uchar>(2, 4), 100);
+}
+
+TEST(CoverageRaster, ARowWindowDrawsExactlyThoseRows) {
+  const Polyline2 ring = {{1.3, 0.7}, {17.9, 5.1}, {6.2, 18.8}, {2.0, 9.25}};
+  CoverageRaster full(20, 20);
+  full.add_ring(ring);
+  cv::Mat everything(20, 20, CV_8UC3, cv::Scalar(10, 20, 30));
+  full.composite(everything, Rgb{200, 100, 50});
+  CoverageRaster band(20, 20);
+  band.set_row_window(6, 11);
+  EXPECT_EQ(band.first_row(), 6);
+  EXPECT_EQ(band.last_row(), 11);
+  band.add_ring(ring);
+  cv::Mat some(20, 20, CV_8UC3, cv::Scalar(10, 20, 30));
+  band.composite(some, Rgb{200, 100, 50});
+  EXPECT_TRUE(band.clean());
+  for (int r = 0; r < 20; ++r) {
+    const cv::Mat expected =
+        r >= 6 && r <= 11 ? everything.row(r) : cv::Mat(1, 20, CV_8UC3, cv::Scalar(10, 20, 30));
+    EXPECT_EQ(cv::norm(some.row(r), expected, cv::NORM_INF), 0.0) << "row " << r;
+  }
 }
 
 TEST(CoverageRaster, GeometryBeyondTheImageIsFoldedNotLost) {

@@ -5,6 +5,7 @@
 
 #include "core/error.h"
 #include "core/files.h"
+#include "formats/png_writer.h"
 #include "test_support.h"
 
 namespace tbv {
@@ -38,15 +39,101 @@ TEST(ImageIo, PngRoundTripsRgbExactlyAndStoresRgbOrder) {
 }
 
 TEST(ImageIo, PngKeepsGrayAndRgba) {
+  // Gray with many values stays 8-bit gray (palette only pays off below 8 bits per pixel).
   cv::Mat gray(10, 12, CV_8UC1, cv::Scalar(200));
+  for (int c = 0; c < 12; ++c) gray.at<uchar>(5, c) = static_cast<uchar>(10 * c);
   gray.at<uchar>(3, 4) = 7;
-  const cv::Mat gray_back = image::decode_png(image::encode_png(gray), "mem");
+  const std::string gray_png = image::encode_png(gray);
+  EXPECT_EQ(static_cast<unsigned char>(gray_png.at(25)), 0);  // colour type gray
+  const cv::Mat gray_back = image::decode_png(gray_png, "mem");
   ASSERT_EQ(gray_back.type(), CV_8UC1);
   EXPECT_EQ(gray_back.at<uchar>(3, 4), 7);
+  EXPECT_EQ(cv::norm(image::decode_gray_png(gray_png, "mem"), gray, cv::NORM_INF), 0.0);
   cv::Mat rgba(5, 6, CV_8UC4, cv::Scalar(1, 2, 3, 4));
   const cv::Mat rgba_back = image::decode_png(image::encode_png(rgba), "mem");
   ASSERT_EQ(rgba_back.type(), CV_8UC4);
   EXPECT_EQ(rgba_back.at<cv::Vec4b>(2, 2), cv::Vec4b(1, 2, 3, 4));
+}
+
+// IHDR fields of a PNG: {bit depth, colour type}.
+std::pair<int, int> png_layout(const std::string& png) {
+  return {static_cast<unsigned char>(png.at(24)), static_cast<unsigned char>(png.at(25))};
+}
+
+cv::Mat cv_decode(const std::string& png) {
+  return cv::imdecode(cv::Mat(1, static_cast<int>(png.size()), CV_8UC1, const_cast<char*>(png.data())),
+                      cv::IMREAD_UNCHANGED);
+}
+
+// A validity-mask-like image: 255 observed, 128 filled, 0 never, with ragged edges and speckle,
+// at the canvas's odd width (2-bit rows end in a partial byte).
+cv::Mat mask_like(int size) {
+  cv::Mat mask(size, size, CV_8UC1, cv::Scalar(0));
+  cv::RNG rng(7);
+  for (int r = 0; r < size; ++r)
+    for (int c = 0; c < size; ++c) {
+      const double d = std::hypot(r - size / 2.0, c - size / 2.0) + 6.0 * std::sin(0.05 * c);
+      if (d < 0.42 * size) mask.at<uchar>(r, c) = rng.uniform(0, 50) == 0 ? 128 : 255;
+    }
+  return mask;
+}
+
+TEST(ImageIo, FewColourImagesAreStoredAsPalettePngsWithTheSamePixels) {
+  // The mask: three gray values -> 2-bit palette; gray again through decode_gray_png.
+  const cv::Mat mask = mask_like(2001);
+  const std::string mask_png = image::encode_png(mask);
+  EXPECT_EQ(png_layout(mask_png), std::make_pair(2, 3));
+  EXPECT_EQ(cv::norm(image::decode_gray_png(mask_png, "mask"), mask, cv::NORM_INF), 0.0);
+  const cv::Mat as_rgb = image::decode_png(mask_png, "mask");  // what readers that expand get
+  ASSERT_EQ(as_rgb.type(), CV_8UC3);
+  cv::Mat channel;
+  cv::extractChannel(as_rgb, channel, 1);
+  EXPECT_EQ(cv::norm(channel, mask, cv::NORM_INF), 0.0);
+  EXPECT_EQ(mask_png, image::encode_png(mask));  // deterministic
+
+  // An RGB image of 5 colours -> 4-bit palette; cv::imdecode expands it to BGR as usual.
+  cv::Mat rgb(37, 53, CV_8UC3, cv::Scalar(0, 0, 0));
+  const cv::Vec3b colours[5] = {{0, 0, 0}, {100, 100, 100}, {169, 169, 169}, {250, 210, 1}, {255, 0, 0}};
+  for (int r = 0; r < rgb.rows; ++r)
+    for (int c = 0; c < rgb.cols; ++c) rgb.at<cv::Vec3b>(r, c) = colours[(r * 7 + c / 3) % 5];
+  const std::string rgb_png = image::encode_png(rgb);
+  EXPECT_EQ(png_layout(rgb_png), std::make_pair(4, 3));
+  EXPECT_EQ(cv::norm(image::decode_png(rgb_png, "rgb"), rgb, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv_decode(rgb_png).at<cv::Vec3b>(0, 9), cv::Vec3b(1, 210, 250));  // BGR of (250, 210, 1)
+  EXPECT_THROW(image::decode_gray_png(rgb_png, "rgb"), Error);                // not gray
+
+  // 256 colours still fit a palette, 257 do not.
+  cv::Mat ramp(2, 257, CV_8UC3);
+  for (int c = 0; c < 257; ++c)
+    ramp.at<cv::Vec3b>(0, c) = ramp.at<cv::Vec3b>(1, c) = cv::Vec3b(c % 256, c / 256, 9);
+  EXPECT_EQ(png_layout(image::encode_png(ramp)), std::make_pair(8, 2));
+  EXPECT_EQ(png_layout(image::encode_png(ramp.colRange(0, 256))), std::make_pair(8, 3));
+  EXPECT_EQ(cv::norm(image::decode_png(image::encode_png(ramp), "ramp"), ramp, cv::NORM_INF), 0.0);
+  EXPECT_EQ(png::distinct_colours(ramp), 257);
+}
+
+TEST(ImageIo, EveryFilterAndLevelIsLossless) {
+  const cv::Mat rgb = gradient_rgb(61, 17);
+  cv::Mat wide(9, 11, CV_16UC1);
+  for (int r = 0; r < wide.rows; ++r)
+    for (int c = 0; c < wide.cols; ++c)
+      wide.at<std::uint16_t>(r, c) = static_cast<std::uint16_t>(r * 7001 + c * 13);
+  for (const png::Filter filter : {png::Filter::None, png::Filter::Sub, png::Filter::Up, png::Filter::Average,
+                                   png::Filter::Paeth, png::Filter::Adaptive})
+    for (const int level : {0, 1, 6, 12}) {
+      png::EncodeOptions options;
+      options.level = level;
+      options.filter = filter;
+      options.palette_filter = filter;
+      SCOPED_TRACE(::testing::Message() << "filter " << static_cast<int>(filter) << " level " << level);
+      EXPECT_EQ(cv::norm(image::decode_png(png::encode(rgb, options), "rgb"), rgb, cv::NORM_INF), 0.0);
+      EXPECT_EQ(cv::norm(image::decode_gray_png(png::encode(mask_like(33), options), "m"), mask_like(33),
+                         cv::NORM_INF),
+                0.0);
+      const cv::Mat wide_back = image::decode_png(png::encode(wide, options), "16-bit");
+      ASSERT_EQ(wide_back.type(), CV_16UC1);
+      EXPECT_EQ(cv::norm(wide_back, wide, cv::NORM_INF), 0.0);
+    }
 }
 
 TEST(ImageIo, JpegRoundTripIsCloseAndDeterministic) {
@@ -95,7 +182,7 @@ TEST(ImageIo, CorruptDataIsAnErrorNamingTheSource) {
   EXPECT_THROW(image::decode_png("not a png", "x.png"), Error);
   EXPECT_THROW(image::decode_png(png.substr(0, png.size() / 2), "x.png"), Error);
   EXPECT_THROW(image::encode_png(cv::Mat(), 1), Error);
-  EXPECT_THROW(image::encode_png(gradient_rgb(4, 4), 10), Error);
+  EXPECT_THROW(image::encode_png(gradient_rgb(4, 4), 13), Error);
   EXPECT_THROW(image::encode_jpeg(gradient_rgb(4, 4), 0), Error);
 }
 

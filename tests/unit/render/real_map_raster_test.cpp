@@ -3,9 +3,11 @@
 #include <opencv2/imgproc.hpp>
 
 #include <cstdlib>
+#include <iostream>
 #include <string>
 
 #include "formats/image_io.h"
+#include "formats/png_writer.h"
 #include "map/local_map.h"
 #include "render/map_rasterizer.h"
 #include "test_support.h"
@@ -67,6 +69,28 @@ TEST(RealMapRaster, FirstPoseOf7fab2350HasRoadPaintAndCrosswalks) {
   EXPECT_EQ(raster.stats.crosswalks_unfit, 0);
   // The ego drives on a lane: the centre pixel is lane gray or paint, never background.
   EXPECT_NE(image.at<cv::Vec3b>(1000, 1000), cv::Vec3b(0, 0, 0));
+}
+
+// The PNG of the raster decodes to exactly the raster in memory, whatever layout the encoder
+// picks (palette when the blends stay within 256 colours, else RGB). And a row-redrawn copy
+// (as tbv-perturb makes its negatives) of the unchanged map over a black image is the raster.
+TEST(RealMapRaster, PngIsLosslessAndRowRedrawEqualsTheFullRender) {
+  TBV_REQUIRE_SAMPLE_DATA(data);
+  const cv::Mat image = render_real(data).image;
+  const std::string png = image::encode_png(image);
+  EXPECT_EQ(cv::norm(image::decode_png(png, "map"), image, cv::NORM_INF), 0.0);
+  std::cout << "real map raster: " << png::distinct_colours(image) << " colours, PNG colour type "
+            << int(static_cast<unsigned char>(png.at(25))) << ", " << png.size() << " bytes\n";
+
+  const VectorMap map = VectorMap::load_file(map_file(data));
+  const LocalMap local = LocalMap::build(map, kFirstPose);
+  const BevCanvas canvas(kFirstPose);
+  cv::Mat half = image.clone();
+  half.rowRange(700, 1300).setTo(cv::Scalar::all(0));
+  const cv::Mat redrawn = MapRasterizer().render_rows(local, canvas, half, cv::Range(700, 1300));
+  EXPECT_EQ(cv::norm(redrawn, image, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(MapRasterizer().render_rows(local, canvas, image, cv::Range(0, 0)), image, cv::NORM_INF),
+            0.0);
 }
 
 // Writes docs/images/map_raster_7fab2350.png (about 500 px) only when TBV_WRITE_DOC_IMAGES=1,
