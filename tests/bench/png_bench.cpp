@@ -113,8 +113,9 @@ std::string spng_png(const cv::Mat& image, int level, int filter_choice, bool pa
   ihdr.bit_depth = 8;
   ihdr.color_type = image.channels() == 1 ? SPNG_COLOR_TYPE_GRAYSCALE : SPNG_COLOR_TYPE_TRUECOLOR;
   std::optional<png::Indexed> indexed = palette ? png::to_palette(image) : std::nullopt;
+  if (indexed) ihdr.color_type = SPNG_COLOR_TYPE_INDEXED;
+  spng_set_ihdr(ctx, &ihdr);  // before PLTE
   if (indexed) {
-    ihdr.color_type = SPNG_COLOR_TYPE_INDEXED;
     spng_plte plte{};
     plte.n_entries = static_cast<std::uint32_t>(indexed->palette.size());
     for (std::size_t i = 0; i < indexed->palette.size(); ++i)
@@ -122,7 +123,6 @@ std::string spng_png(const cv::Mat& image, int level, int filter_choice, bool pa
     spng_set_plte(ctx, &plte);
     data = indexed->indices;
   }
-  spng_set_ihdr(ctx, &ihdr);
   const std::size_t bytes = data.total() * data.elemSize();
   int status = spng_encode_image(ctx, data.data, bytes, SPNG_FMT_PNG, SPNG_ENCODE_FINALIZE);
   std::size_t size = 0;

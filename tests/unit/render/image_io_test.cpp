@@ -41,7 +41,10 @@ TEST(ImageIo, PngRoundTripsRgbExactlyAndStoresRgbOrder) {
 TEST(ImageIo, PngKeepsGrayAndRgba) {
   // Gray with many values stays 8-bit gray (palette only pays off below 8 bits per pixel).
   cv::Mat gray(10, 12, CV_8UC1, cv::Scalar(200));
-  for (int c = 0; c < 12; ++c) gray.at<uchar>(5, c) = static_cast<uchar>(10 * c);
+  for (int c = 0; c < 12; ++c) {  // 26 values in all
+    gray.at<uchar>(5, c) = static_cast<uchar>(10 * c);
+    gray.at<uchar>(6, c) = static_cast<uchar>(10 * c + 5);
+  }
   gray.at<uchar>(3, 4) = 7;
   const std::string gray_png = image::encode_png(gray);
   EXPECT_EQ(static_cast<unsigned char>(gray_png.at(25)), 0);  // colour type gray
