@@ -151,7 +151,9 @@ perturb:
   # BIKE lane drawn over the untouched lane, both its boundaries SOLID_WHITE).
   bike_lane_style: split_lane
   # The paper allows implicit (NONE) markings as dash/solid candidates (painted as SOLID_WHITE or
-  # DASHED_WHITE); the reference does not (false).
+  # DASHED_WHITE); the reference does not (false). Either way each edit has one class: with true,
+  # NONE -> SOLID_WHITE / DASHED_WHITE are dash/solid edits only and leave the colour table
+  # (docs/stages/perturb.md, "One class per distinct edit").
   structure_change_allows_implicit: true
 
 labels:

@@ -226,8 +226,9 @@ Perturbation delete_lane_marking(const LocalMap& base, const PerturbOptions& opt
 }
 
 Perturbation change_lane_marking_color(const LocalMap& base, const PerturbOptions& options, PerturbRng& rng) {
+  const bool structure_implicit = options.structure_change_allows_implicit;
   return retype_marking(
-      base, options, rng, [](LaneMarkType t) { return colour_substitutes(t); },
+      base, options, rng, [&](LaneMarkType t) { return colour_substitutes(t, structure_implicit); },
       "no non-fringe marking with a colour substitute");
 }
 

@@ -1,5 +1,6 @@
 #include "perturb/mark_substitution.h"
 
+#include <algorithm>
 #include <array>
 
 namespace tbv {
@@ -20,6 +21,12 @@ constexpr std::array kMixedYellowColour{M::DoubleDashWhite};
 constexpr std::array kNoneColour{
     M::SolidWhite,      M::SolidDashYellow, M::DoubleSolidWhite, M::DoubleDashYellow,  M::SolidYellow,
     M::DoubleDashWhite, M::DashedYellow,    M::DashSolidYellow,  M::DoubleSolidYellow, M::DashedWhite};
+// The same without the two edits the dash/solid change owns when it may paint implicit
+// boundaries (kNoneStructure below), in the same order.
+constexpr std::array kNoneColourWithoutStructure{M::SolidDashYellow, M::DoubleSolidWhite,
+                                                 M::DoubleDashYellow, M::SolidYellow,
+                                                 M::DoubleDashWhite,  M::DashedYellow,
+                                                 M::DashSolidYellow,  M::DoubleSolidYellow};
 
 constexpr std::array kSolidWhiteStructure{M::DashedWhite, M::DoubleSolidWhite, M::DoubleDashWhite};
 constexpr std::array kDashedWhiteStructure{M::SolidWhite};
@@ -37,7 +44,7 @@ constexpr std::array kNoneStructure{M::SolidWhite, M::DashedWhite};
 
 }  // namespace
 
-std::span<const LaneMarkType> colour_substitutes(LaneMarkType current) {
+std::span<const LaneMarkType> colour_substitutes(LaneMarkType current, bool structure_allows_implicit) {
   switch (current) {
     case M::SolidWhite: return kSolidWhiteColour;
     case M::DashedWhite: return kDashedWhiteColour;
@@ -49,7 +56,9 @@ std::span<const LaneMarkType> colour_substitutes(LaneMarkType current) {
     case M::SolidYellow: return kSolidYellowColour;
     case M::SolidDashYellow:
     case M::DashSolidYellow: return kMixedYellowColour;
-    case M::None: return kNoneColour;
+    case M::None:
+      return structure_allows_implicit ? std::span<const LaneMarkType>(kNoneColourWithoutStructure)
+                                       : std::span<const LaneMarkType>(kNoneColour);
     default: return {};
   }
 }
@@ -70,6 +79,16 @@ std::span<const LaneMarkType> structure_substitutes(LaneMarkType current, bool a
       return allow_implicit ? std::span<const LaneMarkType>(kNoneStructure) : std::span<const LaneMarkType>();
     default: return {};
   }
+}
+
+std::optional<ChangeType> mark_edit_class(LaneMarkType from, LaneMarkType to, bool structure_allows_implicit) {
+  const auto holds = [to](std::span<const LaneMarkType> list) {
+    return std::find(list.begin(), list.end(), to) != list.end();
+  };
+  if (holds(colour_substitutes(from, structure_allows_implicit))) return ChangeType::ChangeLaneMarkingColor;
+  if (holds(structure_substitutes(from, structure_allows_implicit)))
+    return ChangeType::ChangeLaneBoundaryDashSolid;
+  return std::nullopt;
 }
 
 }  // namespace tbv

@@ -139,8 +139,9 @@ void check_retype(const LocalMap& base, const Perturbation& p, bool colour) {
   if (!p.ok) return;
   const auto old_type = *parse_lane_mark_type(p.parameters.at("seed_mark_type").get<std::string>());
   const auto new_type = *parse_lane_mark_type(p.parameters.at("new_mark_type").get<std::string>());
-  const auto table = colour ? colour_substitutes(old_type) : structure_substitutes(old_type, true);
-  EXPECT_NE(std::find(table.begin(), table.end(), new_type), table.end());
+  // The edit belongs to the class that made it, and to no other (one class per distinct edit).
+  EXPECT_EQ(mark_edit_class(old_type, new_type, kOptions.structure_change_allows_implicit),
+            colour ? ChangeType::ChangeLaneMarkingColor : ChangeType::ChangeLaneBoundaryDashSolid);
   ASSERT_EQ(p.map.lanes.size(), base.lanes.size());
   for (std::size_t i = 0; i < base.lanes.size(); ++i)
     for (const BoundarySide side : {BoundarySide::Left, BoundarySide::Right}) {
@@ -224,6 +225,47 @@ TEST(RealMapPerturb, InvariantsOnEveryFrame) {
         case ChangeType::NoChange: ADD_FAILURE(); break;
       }
     }
+  }
+}
+
+// The paper's rule (default) and the reference's painted-only rule on every frame of the real
+// map: each colour and dash/solid edit is filed under exactly one class, NONE -> SOLID_WHITE /
+// DASHED_WHITE only ever as a dash/solid change under the paper's rule, and the reference's rule
+// never takes an implicit boundary for the dash/solid change (its colour change still does).
+TEST(RealMapPerturb, EveryMarkingEditHasOneClassUnderBothRules) {
+  TBV_REQUIRE_SAMPLE_DATA(data);
+  const RealLog& log = real_log(data);
+  for (const bool implicit : {true, false}) {
+    PerturbOptions options;
+    options.structure_change_allows_implicit = implicit;
+    int implicit_structure = 0, implicit_colour = 0, edits = 0;
+    for (const Frame& f : log.frames) {
+      const LocalMap base = LocalMap::build(log.map, f.ego, perturb_local_map_options(20.0, options), &log.index);
+      for (std::uint64_t seed = 0; seed < 8; ++seed)
+        for (const ChangeType type : {ChangeType::ChangeLaneMarkingColor, ChangeType::ChangeLaneBoundaryDashSolid}) {
+          const Perturbation p = apply_change(type, base, options, seed);
+          if (!p.ok) continue;
+          ++edits;
+          const auto from = *parse_lane_mark_type(p.parameters.at("seed_mark_type").get<std::string>());
+          const auto to = *parse_lane_mark_type(p.parameters.at("new_mark_type").get<std::string>());
+          EXPECT_EQ(mark_edit_class(from, to, implicit), type) << to_string(from) << " -> " << to_string(to);
+          if (from != LaneMarkType::None) continue;
+          if (type == ChangeType::ChangeLaneBoundaryDashSolid) {
+            ++implicit_structure;
+            EXPECT_TRUE(implicit) << "the reference's rule takes painted markings only";
+          } else {
+            ++implicit_colour;
+            if (implicit)
+              EXPECT_TRUE(to != LaneMarkType::SolidWhite && to != LaneMarkType::DashedWhite) << to_string(to);
+          }
+        }
+    }
+    EXPECT_GT(edits, 0);
+    // The sample map's implicit boundaries are common enough that both classes meet them.
+    if (implicit) EXPECT_GT(implicit_structure, 0);
+    EXPECT_GT(implicit_colour, 0);
+    std::cout << (implicit ? "paper" : "reference") << " rule: " << edits << " edits, " << implicit_structure
+              << " dash/solid and " << implicit_colour << " colour edits of implicit boundaries\n";
   }
 }
 

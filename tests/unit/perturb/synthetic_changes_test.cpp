@@ -146,7 +146,7 @@ TEST_F(Road, ColourChangeUsesTheTableAndTouchesOnlyTheChain) {
     ASSERT_TRUE(p.ok);
     const auto old_type = *parse_lane_mark_type(p.parameters.at("seed_mark_type").get<std::string>());
     const auto new_type = *parse_lane_mark_type(p.parameters.at("new_mark_type").get<std::string>());
-    const auto table = colour_substitutes(old_type);
+    const auto table = colour_substitutes(old_type, options.structure_change_allows_implicit);
     EXPECT_NE(std::find(table.begin(), table.end(), new_type), table.end());
     for (const LocalLane& lane : p.map.lanes) {
       const LaneSegment& before = local.find_lane(lane.lane.id)->lane;
@@ -178,6 +178,34 @@ TEST_F(Road, StructureChangeOfImplicitMarkingsFollowsTheOption) {
   const Perturbation deleted = apply_change(ChangeType::DeleteLaneMarking, plain, options, 1);
   EXPECT_FALSE(deleted.ok);
   EXPECT_EQ(deleted.reason, "no painted non-fringe marking");
+}
+
+// One class per distinct edit: under either structure rule no (from, to) pair is in both the
+// colour and the dash/solid table. The paper's rule moves NONE -> SOLID_WHITE and NONE ->
+// DASHED_WHITE from the colour table to the dash/solid one; the reference's rule leaves the
+// reference's colour table whole (10 entries for NONE) and gives NONE no dash/solid entry.
+TEST(MarkSubstitution, ColourAndStructureTablesAreDisjoint) {
+  for (const bool implicit : {true, false}) {
+    for (const LaneMarkType from : kAllLaneMarkTypes) {
+      const auto colour = colour_substitutes(from, implicit);
+      const auto structure = structure_substitutes(from, implicit);
+      for (const LaneMarkType to : colour) {
+        EXPECT_EQ(std::count(structure.begin(), structure.end(), to), 0)
+            << to_string(from) << " -> " << to_string(to) << " is in both tables";
+        EXPECT_EQ(mark_edit_class(from, to, implicit), ChangeType::ChangeLaneMarkingColor);
+      }
+      for (const LaneMarkType to : structure)
+        EXPECT_EQ(mark_edit_class(from, to, implicit), ChangeType::ChangeLaneBoundaryDashSolid);
+    }
+  }
+  EXPECT_EQ(colour_substitutes(LaneMarkType::None, false).size(), 10u);
+  EXPECT_EQ(colour_substitutes(LaneMarkType::None, true).size(), 8u);
+  EXPECT_TRUE(structure_substitutes(LaneMarkType::None, false).empty());
+  EXPECT_EQ(mark_edit_class(LaneMarkType::None, LaneMarkType::SolidWhite, true),
+            ChangeType::ChangeLaneBoundaryDashSolid);
+  EXPECT_EQ(mark_edit_class(LaneMarkType::None, LaneMarkType::SolidWhite, false),
+            ChangeType::ChangeLaneMarkingColor);
+  EXPECT_EQ(mark_edit_class(LaneMarkType::SolidWhite, LaneMarkType::SolidWhite, true), std::nullopt);
 }
 
 TEST_F(Road, ColourChangeIsImpossibleWithoutATableEntry) {
