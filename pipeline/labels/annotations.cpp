@@ -231,8 +231,9 @@ AnnotationSet load_annotations(const std::filesystem::path& path) {
 ChangeCategory log_category(const AnnotatedLog& log) {
   bool deletion = false, addition = false, lane = false;
   for (const auto& event : log.events) {
-    deletion |= event.world_type == WorldChangeType::delete_crosswalk;
-    addition |= event.world_type == WorldChangeType::insert_crosswalk;
+    // Map side (change_classes.h): a crosswalk the world gained is one the map has deleted.
+    deletion |= event.map_class == ChangeType::DeleteCrosswalk;
+    addition |= event.map_class == ChangeType::InsertCrosswalk;
     lane |= event.world_type == WorldChangeType::lane_geometry_change;
   }
   return category_from_flags(deletion, addition, lane);

@@ -37,13 +37,14 @@ std::string_view world_change_type_name(WorldChangeType t);
 /// previous/new marking types are kept on the event for users).
 MapChangeClass map_side_class(WorldChangeType t);
 
-/// Table-1 categories of the paper, which speak of the REAL WORLD's changes, so "deletion" and
-/// "addition" are world-side: crosswalk_deletion = the world lost a crosswalk (the map still
-/// draws it; map-side class insert_crosswalk). The category is the combination of three flags:
-/// world crosswalk deletion present, world crosswalk addition present, lane change present.
-/// The two combinations with both crosswalk kinds are not in Table 1 but occur in the data
-/// (one val log has deletion + addition + lane), so they get their own values rather than
-/// being forced into one of the five.
+/// Table-1 categories of the paper, named from the MAP's side as the paper's counts and the
+/// reference's tally do (docs/stages/labels.md, "Categories"): crosswalk_deletion = the map
+/// lacks a crosswalk the world has (map-side class delete_crosswalk, an annotated world-side
+/// insert_crosswalk); crosswalk_addition = the map draws a crosswalk the world lost. The
+/// category is the combination of three flags: map-side crosswalk deletion present, map-side
+/// crosswalk addition present, lane change present. The two combinations with both crosswalk
+/// kinds are not in Table 1 but occur in the data (one val log has deletion + addition + lane),
+/// so they get their own values rather than being forced into one of the five.
 enum class ChangeCategory {
   no_change,
   crosswalk_deletion,
@@ -56,7 +57,7 @@ enum class ChangeCategory {
 };
 inline constexpr int kChangeCategoryCount = 8;
 
-ChangeCategory category_from_flags(bool world_crosswalk_deletion, bool world_crosswalk_addition,
+ChangeCategory category_from_flags(bool map_crosswalk_deletion, bool map_crosswalk_addition,
                                    bool lane_geometry);
 std::string_view change_category_name(ChangeCategory c);
 

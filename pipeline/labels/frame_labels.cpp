@@ -26,8 +26,8 @@ RuleLabel rule_label(const AnnotatedLog* log, const std::vector<EventLabel>& eve
       label.map_class = event.map_class;
       label.is_match = false;
     }
-    deletion |= event.world_type == WorldChangeType::delete_crosswalk;
-    addition |= event.world_type == WorldChangeType::insert_crosswalk;
+    deletion |= event.map_class == ChangeType::DeleteCrosswalk;  // map side, as log_category
+    addition |= event.map_class == ChangeType::InsertCrosswalk;
     lane |= event.world_type == WorldChangeType::lane_geometry_change;
   }
   label.category = category_from_flags(deletion, addition, lane);

@@ -37,7 +37,7 @@ json labels_json(const AnnotatedLog& log, const IngestShard& shard, LabelRule ru
     entry["class_name"] = std::string(map_change_class_name(verdict.map_class));
     frames.push_back(std::move(entry));
   }
-  return {{"format", "tbvgen.labels/1"},
+  return {{"format", "tbvgen.labels/2"},
           {"log_id", shard.log_id},
           {"rule", std::string(label_rule_name(rule))},
           {"frames", std::move(frames)}};

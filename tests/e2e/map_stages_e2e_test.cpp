@@ -199,8 +199,9 @@ TEST(MapStagesE2E, AnnotatedLogGetsFrameLabels) {
   const json& frame = labels.at("frames")[0];
   EXPECT_EQ(frame.at("timestamp_ns").get<std::int64_t>(), timestamps[0]);
   EXPECT_EQ(frame.at("is_match"), false);
-  EXPECT_EQ(frame.at("category"), "crosswalk_addition");
-  // The map lacks the new crosswalk: map-side class delete_crosswalk (index 1).
+  // The map lacks the new crosswalk: map-side class delete_crosswalk (index 1), Table-1
+  // category crosswalk_deletion (map side, docs/stages/labels.md).
+  EXPECT_EQ(frame.at("category"), "crosswalk_deletion");
   EXPECT_EQ(frame.at("class_index"), 1);
 }
 

@@ -4,6 +4,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <map>
 #include <string>
 
@@ -80,7 +81,7 @@ TEST(Annotations, EventsWithoutGeometryAreKeptFlaggedAndWarned) {
             "category but never in range");
   EXPECT_EQ(set.warnings[2],
             "ann.json: entry 0 (log A): event 2: change_endpoints[1]: no 'City Coords'; point dropped");
-  EXPECT_EQ(log_category(log), ChangeCategory::crosswalk_deletion_and_lane_geometry);
+  EXPECT_EQ(log_category(log), ChangeCategory::crosswalk_addition_and_lane_geometry);
 }
 
 TEST(Annotations, StructuralErrorsNameTheFileEntryAndLog) {
@@ -160,19 +161,34 @@ TEST(Annotations, RealValFileCounts) {
   // 72 lane events carry previous_type; one of them is the empty string, read as absent.
   EXPECT_EQ(with_previous_type, 71u);
   EXPECT_EQ(gps_key_counts(set), (std::array<std::size_t, 3>{128, 331, 12}));
-  // Per-log world-side categories (docs/stages/labels.md).
+  // Per-log categories, named from the map's side (docs/stages/labels.md): crosswalk_deletion
+  // logs hold world-side inserts (the map lacks the crosswalk), crosswalk_addition logs world-side
+  // deletes. Logs with any crosswalk deletion: 8 + 5 + 1 = 14, the logs of the 20 world-side
+  // inserts; with any addition: 13 + 6 + 1 = 20, the logs of the 46 world-side deletes.
   EXPECT_EQ(categories[ChangeCategory::no_change], 6);
-  EXPECT_EQ(categories[ChangeCategory::crosswalk_deletion], 13);
-  EXPECT_EQ(categories[ChangeCategory::crosswalk_addition], 8);
+  EXPECT_EQ(categories[ChangeCategory::crosswalk_addition], 13);
+  EXPECT_EQ(categories[ChangeCategory::crosswalk_deletion], 8);
   EXPECT_EQ(categories[ChangeCategory::lane_geometry], 72);
-  EXPECT_EQ(categories[ChangeCategory::crosswalk_deletion_and_lane_geometry], 6);
-  EXPECT_EQ(categories[ChangeCategory::crosswalk_addition_and_lane_geometry], 5);
+  EXPECT_EQ(categories[ChangeCategory::crosswalk_addition_and_lane_geometry], 6);
+  EXPECT_EQ(categories[ChangeCategory::crosswalk_deletion_and_lane_geometry], 5);
   EXPECT_EQ(categories[ChangeCategory::crosswalk_deletion_and_addition], 0);
   EXPECT_EQ(categories[ChangeCategory::crosswalk_deletion_addition_and_lane_geometry], 1);
+  int logs_with_world_insert = 0, logs_with_world_delete = 0;
+  for (const AnnotatedLog& log : set.logs) {
+    const auto has = [&](WorldChangeType t) {
+      return std::any_of(log.events.begin(), log.events.end(), [&](const ChangeEvent& e) { return e.world_type == t; });
+    };
+    logs_with_world_insert += has(WorldChangeType::insert_crosswalk);
+    logs_with_world_delete += has(WorldChangeType::delete_crosswalk);
+  }
+  EXPECT_EQ(logs_with_world_insert, 14);
+  EXPECT_EQ(logs_with_world_delete, 20);
   const AnnotatedLog* first = set.find("iq1DbXgcmkBLNjBydqZ2b3uAVCESglqa__Summer_2020");
   ASSERT_NE(first, nullptr);
   EXPECT_EQ(first->comment, "new crosswalk paint, WDC");
   ASSERT_EQ(first->events.size(), 1u);
+  // "New crosswalk paint" is a world-side insert: the map lacks it, a map-side deletion.
+  EXPECT_EQ(log_category(*first), ChangeCategory::crosswalk_deletion);
   EXPECT_EQ(first->events[0].polygon[0], Eigen::Vector2d(4928.62, 5484.08));
 }
 

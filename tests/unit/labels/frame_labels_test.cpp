@@ -46,7 +46,7 @@ TEST(ChangeClasses, DualityAndIndices) {
   EXPECT_EQ(map_change_class_from_index(7), std::nullopt);
 }
 
-TEST(ChangeClasses, CategoriesAreWorldSideFlagCombinations) {
+TEST(ChangeClasses, CategoriesAreMapSideFlagCombinations) {
   EXPECT_EQ(category_from_flags(false, false, false), ChangeCategory::no_change);
   EXPECT_EQ(category_from_flags(true, false, false), ChangeCategory::crosswalk_deletion);
   EXPECT_EQ(category_from_flags(false, true, false), ChangeCategory::crosswalk_addition);
@@ -71,7 +71,7 @@ TEST(FrameLabels, FirstInRangeEventInAnnotationOrderGivesTheClass) {
     EXPECT_FALSE(r->is_match);
     EXPECT_EQ(r->map_class, ChangeType::DeleteCrosswalk);  // world insert -> map delete
     EXPECT_EQ(r->first_event, std::optional<std::size_t>(1));
-    EXPECT_EQ(r->category, ChangeCategory::crosswalk_addition_and_lane_geometry);
+    EXPECT_EQ(r->category, ChangeCategory::crosswalk_deletion_and_lane_geometry);
   }
   EXPECT_EQ(f.log_category, ChangeCategory::crosswalk_deletion_addition_and_lane_geometry);
 }
@@ -102,7 +102,7 @@ TEST(FrameLabels, DiagonalTwentyFiveMetresFromACrosswalkIsNoChange) {
   EXPECT_TRUE(in.reference.is_match);
   EXPECT_FALSE(in.paper.is_match);
   EXPECT_EQ(in.paper.map_class, ChangeType::InsertCrosswalk);  // world delete -> map insert
-  EXPECT_EQ(in.paper.category, ChangeCategory::crosswalk_deletion);
+  EXPECT_EQ(in.paper.category, ChangeCategory::crosswalk_addition);
 }
 
 TEST(FrameLabels, UnannotatedLogIsNoChange) {
@@ -183,7 +183,7 @@ TEST(Visibility, EgoViewLabelsRequireVisibility) {
   EXPECT_EQ(ego.events[1].visible, std::optional<bool>(true));
   EXPECT_EQ(ego.reference.map_class, ChangeType::InsertCrosswalk);
   EXPECT_EQ(ego.reference.first_event, std::optional<std::size_t>(1));
-  EXPECT_EQ(ego.reference.category, ChangeCategory::crosswalk_deletion);
+  EXPECT_EQ(ego.reference.category, ChangeCategory::crosswalk_addition);
 }
 
 TEST(FrameLabelsJson, SchemaValuesAndDeterminism) {
@@ -200,7 +200,7 @@ TEST(FrameLabelsJson, SchemaValuesAndDeterminism) {
   EXPECT_EQ(f["class_index_reference"], 1);
   EXPECT_EQ(f["class_name_paper"], "delete_crosswalk");
   EXPECT_EQ(f["first_event_reference"], 1);
-  EXPECT_EQ(f["category_reference"], "crosswalk_addition_and_lane_geometry");
+  EXPECT_EQ(f["category_reference"], "crosswalk_deletion_and_lane_geometry");
   EXPECT_EQ(f["log_category"], "crosswalk_deletion_addition_and_lane_geometry");
   EXPECT_EQ(f["visibility_evaluated"], false);
   ASSERT_EQ(f["events"].size(), 4u);
@@ -241,7 +241,7 @@ TEST(FrameLabelsJson, EventWithoutGeometryHasNullDistances) {
   EXPECT_EQ(f["events"][0]["has_geometry"], false);
   EXPECT_TRUE(f["events"][0]["distance_m"].is_null());
   EXPECT_EQ(f["is_match_reference"], true);
-  EXPECT_EQ(f["log_category"], "crosswalk_addition");
+  EXPECT_EQ(f["log_category"], "crosswalk_deletion");
 }
 
 TEST(FrameLabels, RealLogFrameInsideItsCrosswalk) {
@@ -254,7 +254,7 @@ TEST(FrameLabels, RealLogFrameInsideItsCrosswalk) {
   EXPECT_EQ(at.paper.map_class, ChangeType::DeleteCrosswalk);
   EXPECT_DOUBLE_EQ(at.events[0].distances.linf_m, 0.0);
   EXPECT_GT(at.events[0].distances.euclidean_m, 0.0);
-  EXPECT_EQ(at.log_category, ChangeCategory::crosswalk_addition);
+  EXPECT_EQ(at.log_category, ChangeCategory::crosswalk_deletion);
   const FrameLabel far = label_frame(set.find(id), id, 2, {4924.16 + 40, 5483.8});
   EXPECT_TRUE(far.reference.is_match);
   EXPECT_TRUE(far.paper.is_match);
