@@ -11,6 +11,8 @@
 #include "core/error.h"
 #include "core/files.h"
 #include "core/logging.h"
+#include "core/manifest.h"
+#include "core/stage_outputs.h"
 #include "core/version.h"
 #include "formats/image_io.h"
 #include "log/ingest_shard.h"
@@ -105,11 +107,11 @@ std::vector<FrameRef> pick_frames(const fs::path& out_root, const json& manifest
   return picked;
 }
 
-cv::Mat frame_row(const fs::path& out_root, const FrameRef& ref, int tile_px) {
+cv::Mat frame_row(const fs::path& out_root, const FrameRef& ref, const fs::path& bev_sensor, int tile_px) {
   const fs::path log_out = out_root / ref.log_id;
   const std::string ts = std::to_string(ref.frame.timestamp_ns);
   std::vector<cv::Mat> tiles;
-  cv::Mat sensor = tile_of(log_out / "ortho" / (ts + ".sensor.jpg"), tile_px);
+  cv::Mat sensor = tile_of(bev_sensor, tile_px);
   cv::Mat map = tile_of(log_out / "rasterize" / (ts + ".map.png"), tile_px);
   cv::Mat blend;
   cv::addWeighted(sensor, 0.5, map, 0.5, 0.0, blend);
@@ -261,9 +263,12 @@ void write_corpus_report(const fs::path& out_root, const ReportOptions& options)
     // A corpus of one viewpoint has only that row.
     std::vector<cv::Mat> views;
     std::error_code ec;
-    const fs::path bev_sensor =
-        out_root / ref.log_id / "ortho" / (std::to_string(ref.frame.timestamp_ns) + ".sensor.jpg");
-    if (fs::exists(bev_sensor, ec)) views.push_back(frame_row(out_root, ref, options.tile_px));
+    // The orthoimage as tbv-ortho wrote it (jpg or png, core/stage_outputs.h); a corpus without
+    // the BEV view has no ortho record.
+    const fs::path ortho_dir = out_root / ref.log_id / "ortho";
+    if (fs::exists(record_path(ortho_dir), ec))
+      if (const auto bev_sensor = StageOutputs(ortho_dir).find(ref.frame.timestamp_ns, "sensor"))
+        views.push_back(frame_row(out_root, ref, *bev_sensor, options.tile_px));
     if (cv::Mat ego = ego_frame_row(out_root, ref, options.tile_px); !ego.empty()) views.push_back(ego);
     if (views.empty()) continue;
     rows.emplace_back();

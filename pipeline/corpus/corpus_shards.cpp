@@ -11,6 +11,7 @@
 #include "core/files.h"
 #include "core/hash.h"
 #include "core/manifest.h"
+#include "core/stage_outputs.h"
 #include "formats/tar_writer.h"
 #include "log/ingest_shard.h"
 #include "map/change_type.h"
@@ -167,11 +168,14 @@ struct ViewFiles {
 };
 
 /// BEV: the orthoimage and its valid mask with the rasterized map and the perturb negatives.
-ViewFiles bev_files(const fs::path& out, const std::string& ts) {
+/// The orthoimage is the file tbv-ortho wrote (jpg or png after ortho.output_format, found in its
+/// record: core/stage_outputs.h), and its member keeps that extension.
+ViewFiles bev_files(const fs::path& out, const std::string& ts, const StageOutputs& ortho) {
+  const std::int64_t timestamp_ns = std::stoll(ts);
   return {"bev",
           "__bev",
-          {member("sensor", out / "ortho" / (ts + ".sensor.jpg")),
-           member("valid", out / "ortho" / (ts + ".valid.png"))},
+          {member("sensor", ortho.frame_file(timestamp_ns, "sensor")),
+           member("valid", ortho.frame_file(timestamp_ns, "valid"))},
           out / "rasterize" / (ts + ".map.png"),
           out / "perturb",
           ".map.png",
@@ -261,10 +265,12 @@ LogSamples collect_log_samples(const LogContext& log, const ShardOptions& option
   const auto bev_labels = bev ? load_frame_labels(log.out_dir / "rasterize") : std::map<std::int64_t, json>{};
   const auto ego_labels = ego ? load_frame_labels(log.out_dir / "egoview") : std::map<std::int64_t, json>{};
   const auto ego_frames = ego ? load_ego_frames(log.out_dir / "egoview") : std::map<std::int64_t, json>{};
+  const std::optional<StageOutputs> ortho =
+      bev ? std::optional<StageOutputs>(log.out_dir / "ortho") : std::nullopt;
   for (const ShardFrame& frame : shard.frames) {
     ++result.frames;
     const std::string ts = std::to_string(frame.timestamp_ns);
-    if (bev) add_view_sample(result, log, frame, bev_files(log.out_dir, ts), bev_labels);
+    if (bev) add_view_sample(result, log, frame, bev_files(log.out_dir, ts, *ortho), bev_labels);
     if (ego) {
       const auto it = ego_frames.find(frame.timestamp_ns);
       TBV_CHECK(it != ego_frames.end(), (log.out_dir / "egoview" / "frames.json").string(),

@@ -6,6 +6,7 @@
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <map>
 #include <set>
 
 #include "core/error.h"
@@ -326,11 +327,36 @@ bool DrivableArea::operator==(const DrivableArea& o) const {
   return id == o.id && boundary == o.boundary;
 }
 
-VectorMap VectorMap::load_file(const std::filesystem::path& path) {
-  return parse(read_file(path), path.string());
+EntityOrder parse_entity_order(const std::string& name, const std::string& where) {
+  if (name == "id") return EntityOrder::id;
+  if (name == "file") return EntityOrder::file;
+  fail(where, "key 'rasterize.entity_order' must be id or file (got '{}')", name);
 }
 
-VectorMap VectorMap::parse(const std::string& json_text, const std::string& where) {
+std::string_view to_string(EntityOrder order) {
+  return order == EntityOrder::id ? "id" : "file";
+}
+
+namespace {
+
+/// Puts a collection parsed in id order into the order of its keys in the text.
+template <typename Entity>
+void to_file_order(std::vector<Entity>& entities, const nlohmann::ordered_json& root, const char* key) {
+  if (!root.contains(key) || !root.at(key).is_object()) return;
+  std::map<std::string, std::size_t> rank;
+  for (const auto& [entity_key, object] : root.at(key).items()) rank.emplace(entity_key, rank.size());
+  std::stable_sort(entities.begin(), entities.end(), [&](const Entity& a, const Entity& b) {
+    return rank.at(std::to_string(a.id)) < rank.at(std::to_string(b.id));
+  });
+}
+
+}  // namespace
+
+VectorMap VectorMap::load_file(const std::filesystem::path& path, EntityOrder order) {
+  return parse(read_file(path), path.string(), order);
+}
+
+VectorMap VectorMap::parse(const std::string& json_text, const std::string& where, EntityOrder order) {
   json root;
   try {
     root = json::parse(json_text);
@@ -353,6 +379,13 @@ VectorMap VectorMap::parse(const std::string& json_text, const std::string& wher
   } catch (const json::exception& e) {
     // Every type is checked before access, so this is a defect guard, not an expected path.
     fail(where, "unexpected JSON structure: {}", e.what());
+  }
+  if (order == EntityOrder::file) {
+    // A second, order-keeping parse for the key order only (the text parsed above already).
+    const auto ordered = nlohmann::ordered_json::parse(json_text);
+    to_file_order(map.lane_segments, ordered, "lane_segments");
+    to_file_order(map.drivable_areas, ordered, "drivable_areas");
+    to_file_order(map.pedestrian_crossings, ordered, "pedestrian_crossings");
   }
   map.reindex();
   map.rebuild_predecessors();

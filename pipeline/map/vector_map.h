@@ -11,6 +11,7 @@
 #include <map>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "geometry/polyline.h"  // Polyline2, Polyline3 (moved there so geometry can use them)
@@ -60,20 +61,28 @@ struct DrivableArea {
   bool operator==(const DrivableArea& other) const;
 };
 
+/// The order of the entity lists after parsing: by id (ascending, the default) or as the
+/// file lists them (the order the reference iterates and draws in; rasterize.entity_order).
+enum class EntityOrder : std::uint8_t { id, file };
+EntityOrder parse_entity_order(const std::string& name, const std::string& where);
+std::string_view to_string(EntityOrder order);
+
 class VectorMap {
  public:
   /// Parses a map archive; throws tbv::Error(path or `where`, "...") on malformed JSON, missing
   /// keys, wrong types, an unknown lane-mark or lane-type string (naming the lane id), NaNs.
-  static VectorMap load_file(const std::filesystem::path& path);
-  static VectorMap parse(const std::string& json_text, const std::string& where);
+  static VectorMap load_file(const std::filesystem::path& path, EntityOrder order = EntityOrder::id);
+  static VectorMap parse(const std::string& json_text, const std::string& where,
+                         EntityOrder order = EntityOrder::id);
   /// Serialises in the AV2 archive schema (used by the simulator and by perturbation sidecars):
   /// Python json.dumps layout (", " and ": "), entities in vector order, shortest round-trip
   /// numbers, so parse(to_json_text(m)) == m for a map whose lists are sorted by id (parse sorts
   /// them). Throws tbv::Error for non-finite coordinates.
   std::string to_json_text() const;
 
-  // Entities in file order (ids ascending, as the JSON objects are keyed by decimal id strings
-  // and lists are kept sorted by id for determinism).
+  // Entities sorted by id (EntityOrder::id, for determinism whatever the file's key order) or
+  // in the file's order (EntityOrder::file). A JSON object has no order of its own, so the file
+  // order is the order of the keys in the text.
   std::vector<LaneSegment> lane_segments;
   std::vector<PedestrianCrossing> pedestrian_crossings;
   std::vector<DrivableArea> drivable_areas;

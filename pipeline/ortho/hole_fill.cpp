@@ -3,7 +3,9 @@
 #include <oneapi/tbb/parallel_for.h>
 #include <opencv2/imgproc.hpp>
 
+#include <algorithm>
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <vector>
 
@@ -34,7 +36,78 @@ std::vector<PendingPixel> hole_pixels(const cv::Mat& valid, int max_px) {
   return pending;
 }
 
+/// Observed pixels with an unobserved 8-neighbour or on the canvas edge, in row-major order.
+std::vector<cv::Point2f> rim_points(const cv::Mat& valid) {
+  std::vector<cv::Point2f> points;
+  const int rows = valid.rows, cols = valid.cols;
+  for (int r = 0; r < rows; ++r) {
+    const auto* row = valid.ptr<std::uint8_t>(r);
+    for (int c = 0; c < cols; ++c) {
+      if (row[c] != kValidObserved) continue;
+      bool rim = r == 0 || c == 0 || r == rows - 1 || c == cols - 1;
+      for (int dr = -1; dr <= 1 && !rim; ++dr)
+        for (int dc = -1; dc <= 1 && !rim; ++dc)
+          rim = valid.at<std::uint8_t>(r + dr, c + dc) != kValidObserved;
+      if (rim) points.emplace_back(static_cast<float>(c), static_cast<float>(r));
+    }
+  }
+  return points;
+}
+
+/// Twice the signed area of (a, b, p), exact for integer pixel coordinates.
+std::int64_t edge_function(const cv::Point& a, const cv::Point& b, const cv::Point& p) {
+  return static_cast<std::int64_t>(b.x - a.x) * (p.y - a.y) - static_cast<std::int64_t>(b.y - a.y) * (p.x - a.x);
+}
+
+/// Fills the unobserved pixels of one triangle (integer vertices) by barycentric interpolation
+/// of its vertex colours, in exact integer arithmetic, rounded half up.
+std::size_t fill_triangle(cv::Mat& rgb, cv::Mat& valid, cv::Point a, cv::Point b, cv::Point c) {
+  std::int64_t area = edge_function(a, b, c);
+  if (area == 0) return 0;
+  if (area < 0) {
+    std::swap(b, c);
+    area = -area;
+  }
+  const cv::Vec3b ca = rgb.at<cv::Vec3b>(a), cb = rgb.at<cv::Vec3b>(b), cc = rgb.at<cv::Vec3b>(c);
+  const int x0 = std::max(0, std::min({a.x, b.x, c.x})), x1 = std::min(rgb.cols - 1, std::max({a.x, b.x, c.x}));
+  const int y0 = std::max(0, std::min({a.y, b.y, c.y})), y1 = std::min(rgb.rows - 1, std::max({a.y, b.y, c.y}));
+  std::size_t filled = 0;
+  for (int y = y0; y <= y1; ++y) {
+    auto* v = valid.ptr<std::uint8_t>(y);
+    auto* out = rgb.ptr<cv::Vec3b>(y);
+    for (int x = x0; x <= x1; ++x) {
+      if (v[x] != kValidNever) continue;
+      const cv::Point p(x, y);
+      const std::int64_t wa = edge_function(b, c, p), wb = edge_function(c, a, p), wc = edge_function(a, b, p);
+      if (wa < 0 || wb < 0 || wc < 0) continue;
+      for (int k = 0; k < 3; ++k) {
+        const std::int64_t num = wa * ca[k] + wb * cb[k] + wc * cc[k];
+        out[x][k] = static_cast<std::uint8_t>((2 * num + area) / (2 * area));
+      }
+      v[x] = kValidFilled;
+      ++filled;
+    }
+  }
+  return filled;
+}
+
 }  // namespace
+
+std::size_t fill_linear_triangulation(cv::Mat& rgb, cv::Mat& valid) {
+  TBV_CHECK(rgb.type() == CV_8UC3 && valid.type() == CV_8U && rgb.size() == valid.size(),
+            "fill_linear_triangulation", "need CV_8UC3 colour and CV_8U mask of one size");
+  const std::vector<cv::Point2f> points = rim_points(valid);
+  if (points.size() < 3) return 0;
+  cv::Subdiv2D subdiv(cv::Rect(0, 0, rgb.cols, rgb.rows));
+  subdiv.insert(points);
+  std::vector<cv::Vec6f> triangles;
+  subdiv.getTriangleList(triangles);  // only triangles between real points (inside the rect)
+  std::size_t filled = 0;
+  const auto corner = [](float x, float y) { return cv::Point(static_cast<int>(std::lround(x)), static_cast<int>(std::lround(y))); };
+  for (const cv::Vec6f& t : triangles)
+    filled += fill_triangle(rgb, valid, corner(t[0], t[1]), corner(t[2], t[3]), corner(t[4], t[5]));
+  return filled;
+}
 
 std::size_t fill_holes(cv::Mat& rgb, cv::Mat& valid, int max_px) {
   TBV_CHECK(rgb.type() == CV_8UC3 && valid.type() == CV_8U && rgb.size() == valid.size(), "fill_holes",

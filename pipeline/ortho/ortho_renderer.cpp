@@ -251,12 +251,45 @@ std::string to_string(OrthoMode mode) {
   return mode == OrthoMode::raycast ? "raycast" : "inverse";
 }
 
+GapFill parse_gap_fill(const std::string& name, const std::string& where) {
+  if (name == "closing") return GapFill::closing;
+  if (name == "linear_triangulation") return GapFill::linear_triangulation;
+  fail(where, "key 'ortho.fill' must be closing or linear_triangulation (got '{}')", name);
+}
+
+std::string to_string(GapFill fill) {
+  return fill == GapFill::closing ? "closing" : "linear_triangulation";
+}
+
+namespace {
+
+/// ortho.max_range_m: crop | none | metres (see OrthoOptions::max_range_m).
+double range_limit(const Config& config, const std::string& where) {
+  const double half_extent = config.get_or<double>("bev.half_extent_m", 20.0);
+  const double crop = std::sqrt(2.0) * half_extent + kCropRangeMarginM;
+  if (!config.has("ortho.max_range_m")) return crop;
+  const nlohmann::json& value = config.at("ortho.max_range_m");
+  if (value.is_string()) {
+    const std::string rule = value.get<std::string>();
+    if (rule == "crop") return crop;
+    if (rule == "none") return std::numeric_limits<double>::infinity();
+    fail(where, "key 'ortho.max_range_m' must be crop, none or a number of metres (got '{}')", rule);
+  }
+  const double metres = config.get<double>("ortho.max_range_m");
+  TBV_CHECK(std::isfinite(metres) && metres > 0, where,
+            "key 'ortho.max_range_m' must be crop, none or a positive number of metres");
+  return metres;
+}
+
+}  // namespace
+
 OrthoOptions OrthoOptions::from_config(const Config& config) {
   OrthoOptions o;
   const std::string& where = config.origin();
   o.mode = parse_ortho_mode(config.get_or<std::string>("ortho.mode", "raycast"), where);
   o.ring_buffer_per_camera = config.get_or<int>("ortho.ring_buffer_per_camera", o.ring_buffer_per_camera);
-  o.max_range_m = config.get_or<double>("ortho.max_range_m", o.max_range_m);
+  o.max_range_m = range_limit(config, where);
+  o.fill = parse_gap_fill(config.get_or<std::string>("ortho.fill", "closing"), where);
   o.min_range_m = config.get_or<double>("ortho.min_range_m", o.min_range_m);
   o.ground_filter_threshold_m =
       config.get_or<double>("ortho.ground_filter_threshold_m", o.ground_filter_threshold_m);
@@ -269,8 +302,6 @@ OrthoOptions OrthoOptions::from_config(const Config& config) {
   o.occlusion_epsilon_m = config.get_or<double>("ortho.occlusion_epsilon_m", o.occlusion_epsilon_m);
   TBV_CHECK(o.ring_buffer_per_camera >= 1 && o.ring_buffer_per_camera <= 1000, where,
             "key 'ortho.ring_buffer_per_camera' must be in 1..1000");
-  TBV_CHECK(std::isfinite(o.max_range_m) && o.max_range_m > 0, where,
-            "key 'ortho.max_range_m' must be positive");
   TBV_CHECK(std::isfinite(o.min_range_m) && o.min_range_m > 0 && o.min_range_m < o.max_range_m, where,
             "key 'ortho.min_range_m' must be in (0, max_range_m)");
   TBV_CHECK(std::isfinite(o.ground_filter_threshold_m) && o.ground_filter_threshold_m >= 0, where,
@@ -477,7 +508,9 @@ OrthoImage OrthoImageRenderer::render(const Eigen::Vector2d& ego_xy) {
   out.observed = static_cast<std::size_t>(cv::countNonZero(out.valid));
   times_.aggregate_ms += elapsed_ms(start);
   start = std::chrono::steady_clock::now();
-  out.filled = fill_holes(out.rgb, out.valid, options_.hole_fill_max_px);
+  out.filled = options_.fill == GapFill::linear_triangulation
+                   ? fill_linear_triangulation(out.rgb, out.valid)
+                   : fill_holes(out.rgb, out.valid, options_.hole_fill_max_px);
   times_.fill_ms += elapsed_ms(start);
   return out;
 }

@@ -24,6 +24,7 @@
 #include <opencv2/core.hpp>
 
 #include <array>
+#include <cmath>
 #include <cstdint>
 #include <map>
 #include <memory>
@@ -46,15 +47,33 @@ enum class OrthoMode : std::uint8_t { raycast, inverse };
 OrthoMode parse_ortho_mode(const std::string& name, const std::string& where);
 std::string to_string(OrthoMode mode);
 
+/// How gaps in the observed orthoimage are filled (hole_fill.h).
+enum class GapFill : std::uint8_t {
+  closing,               // bounded: holes of the closing with a (2k+1)^2 square, k = hole_fill_max_px
+  linear_triangulation,  // the reference: linear over the Delaunay triangulation, inside the hull
+};
+GapFill parse_gap_fill(const std::string& name, const std::string& where);
+std::string to_string(GapFill fill);
+
+/// Margin of the `crop` range rule over the crop's corner distance sqrt(2) * bev.half_extent_m:
+/// a camera sits up to ~2 m from the ego origin and ~2 m above the ground, its image may be up to
+/// 25 ms off the frame's sweep (< 1 m of motion), and terrain relief adds a little more.
+inline constexpr double kCropRangeMarginM = 5.0;
+
 /// The `ortho:` config section.
 struct OrthoOptions {
   OrthoMode mode = OrthoMode::raycast;
   int ring_buffer_per_camera = 10;
-  double max_range_m = 25.0;  // camera centre -> ground point, Euclidean (3-D)
+  // camera centre -> ground point, Euclidean (3-D). ortho.max_range_m: crop (default) = every
+  // point of the frame's crop is in range, sqrt(2) * bev.half_extent_m + kCropRangeMarginM
+  // (33.3 m at 20 m); none = +infinity (no cut: the ground mesh bounds the rays, as in the
+  // reference); or a number of metres.
+  double max_range_m = std::sqrt(2.0) * 20.0 + kCropRangeMarginM;
   double min_range_m = 0.01;  // tnear: hits at or behind the camera are impossible
   double ground_filter_threshold_m = 0.3;
   bool ground_filter = true;          // needs a GroundRaster
-  int hole_fill_max_px = 8;           // 0 = no hole filling
+  GapFill fill = GapFill::closing;
+  int hole_fill_max_px = 8;           // closing: 0 = no hole filling
   std::string output_format = "jpg";  // jpg | png
   int jpeg_quality = 90;
   int decode_scale = 0;               // 0 = auto per camera (see decode_scale_for), else 1, 2, 4, 8

@@ -392,6 +392,8 @@ StageOutcome OrthoStage::run(const StageContext& context) {
                     {"log_id", context.log_id},
                     {"mode", to_string(options.mode)},
                     {"output_format", options.output_format},
+                    {"max_range_m", std::isfinite(options.max_range_m) ? json(options.max_range_m) : json(nullptr)},
+                    {"fill", to_string(options.fill)},
                     {"canvas",
                      {{"size_px", BevCanvas(Eigen::Vector2d::Zero(), spec).size_px()},
                       {"resolution_m_per_px", spec.resolution_m_per_px},

@@ -227,18 +227,23 @@ Perturbation delete_lane_marking(const LocalMap& base, const PerturbOptions& opt
 
 Perturbation change_lane_marking_color(const LocalMap& base, const PerturbOptions& options, PerturbRng& rng) {
   const bool structure_implicit = options.structure_change_allows_implicit;
-  return retype_marking(
+  Perturbation p = retype_marking(
       base, options, rng, [&](LaneMarkType t) { return colour_substitutes(t, structure_implicit); },
       "no non-fringe marking with a colour substitute");
+  // The rule that decided the tables (one class per edit, mark_substitution.h).
+  if (p.ok) p.parameters["structure_change_allows_implicit"] = structure_implicit;
+  return p;
 }
 
 Perturbation change_lane_boundary_dash_solid(const LocalMap& base, const PerturbOptions& options,
                                              PerturbRng& rng) {
   const bool implicit = options.structure_change_allows_implicit;
-  return retype_marking(
+  Perturbation p = retype_marking(
       base, options, rng, [&](LaneMarkType t) { return structure_substitutes(t, implicit); },
       implicit ? "no non-fringe marking with a dash/solid substitute"
                : "no painted non-fringe marking with a dash/solid substitute");
+  if (p.ok) p.parameters["structure_change_allows_implicit"] = implicit;
+  return p;
 }
 
 Perturbation add_bike_lane(const LocalMap& base, const PerturbOptions& options, PerturbRng& rng) {

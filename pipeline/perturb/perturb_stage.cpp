@@ -43,7 +43,7 @@ void PerturbStage::add_options(CLI::App& app) {
 }
 
 StageOutcome PerturbStage::run(const StageContext& context) {
-  const MapStageInputs in = load_map_stage_inputs(context);
+  const MapStageInputs in = load_map_stage_inputs(context, map_entity_order(context.config));
   const BevCanvasSpec spec = BevCanvasSpec::from_config(context.config);
   const MapRasterizer rasterizer(MapRasterOptions::from_config(context.config));
   const PerturbOptions options = PerturbOptions::from_config(context.config);

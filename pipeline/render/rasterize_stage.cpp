@@ -63,12 +63,16 @@ bool write_labels(const StageContext& context, const IngestShard& shard, StageOu
 
 }  // namespace
 
-MapStageInputs load_map_stage_inputs(const StageContext& context) {
+EntityOrder map_entity_order(const Config& config) {
+  return parse_entity_order(config.get_or<std::string>("rasterize.entity_order", "id"), config.origin());
+}
+
+MapStageInputs load_map_stage_inputs(const StageContext& context, EntityOrder order) {
   MapStageInputs in;
   in.shard = load_ingest_shard(context.stage_dir("ingest"));
   TBV_CHECK(!in.shard.files.vector_map.empty(), context.log_id, "the ingest shard names no vector map");
   const fs::path map_path = context.log_dir / in.shard.files.vector_map;
-  in.map = VectorMap::load_file(map_path);
+  in.map = VectorMap::load_file(map_path, order);
   in.index = MapIndex(in.map);
   in.inputs.push_back(digest_file(map_path, context.log_dir));
   return in;
@@ -99,7 +103,7 @@ void RasterizeStage::add_options(CLI::App& app) {
 }
 
 StageOutcome RasterizeStage::run(const StageContext& context) {
-  const MapStageInputs in = load_map_stage_inputs(context);
+  const MapStageInputs in = load_map_stage_inputs(context, map_entity_order(context.config));
   const BevCanvasSpec spec = BevCanvasSpec::from_config(context.config);
   const MapRasterizer rasterizer(MapRasterOptions::from_config(context.config));
   LocalMapOptions local_options;
@@ -126,7 +130,10 @@ StageOutcome RasterizeStage::run(const StageContext& context) {
   double total_ms = 0.0;
   for (double m : ms) total_ms += m;
   const double mean_ms = frames.empty() ? 0.0 : total_ms / static_cast<double>(frames.size());
-  outcome.summary = {{"frames", frames.size()}, {"labels", labelled}};
+  outcome.summary = {{"frames", frames.size()},
+                     {"labels", labelled},
+                     {"window", spec.centre_rule == CentreRule::Snapped ? "snapped" : "reference_truncated"},
+                     {"entity_order", to_string(map_entity_order(context.config))}};
   outcome.summary_line = fmt::format("{} frames, {:.1f} ms per raster{}", frames.size(), mean_ms,
                                      labelled ? ", labels.json written" : "");
   return outcome;

@@ -25,8 +25,11 @@ struct MapStageInputs {
   MapIndex index;
   std::vector<FileDigest> inputs;
 };
-/// Reads OUT/<log_id>/ingest/log.json and the vector map it names (relative to the log folder).
-MapStageInputs load_map_stage_inputs(const StageContext& context);
+/// Reads OUT/<log_id>/ingest/log.json and the vector map it names (relative to the log folder),
+/// its entities in `order` (the BEV map stages pass rasterize.entity_order, map_entity_order).
+MapStageInputs load_map_stage_inputs(const StageContext& context, EntityOrder order = EntityOrder::id);
+/// rasterize.entity_order: id (default) or file (the reference's drawing order).
+EntityOrder map_entity_order(const Config& config);
 
 /// The frame's ego xy in the city frame (the LiDAR-time pose).
 Eigen::Vector2d frame_ego_xy(const ShardFrame& frame);

@@ -18,6 +18,7 @@
 #include "formats/feather.h"
 #include "formats/image_io.h"
 #include "geometry/polygon.h"
+#include "geometry/polyline.h"
 #include "map/ground_raster.h"
 #include "map/vector_map.h"
 #include "sim/ground_surface.h"
@@ -221,7 +222,45 @@ std::map<std::int64_t, SE3> true_poses(const fs::path& log_dir) {
   return poses;
 }
 
+/// Where the world differs from the map on purpose (truth.json "changes", tbv-simulate
+/// --changes): a rendered marking there shows the stale map, which is right, so the on-paint
+/// figure leaves those ground points out. Crosswalk events: inside the polygon or within
+/// kChangeMarginM of its ring; lane events: within kChangeMarginM of the polyline of their
+/// change_endpoints.
+class RealChangeRegions {
+ public:
+  static constexpr double kChangeMarginM = 1.0;
+
+  explicit RealChangeRegions(const json& changes) {
+    const auto xy = [](const json& v) { return Eigen::Vector2d(v.at(0).get<double>(), v.at(1).get<double>()); };
+    for (const json& e : changes) {
+      Polyline2 points;
+      if (e.contains("polygon")) {
+        for (const json& v : e.at("polygon")) points.push_back(xy(v));
+        if (points.size() >= 3) polygons_.push_back(std::move(points));
+      } else if (e.contains("change_endpoints")) {
+        for (const json& v : e.at("change_endpoints"))
+          if (v.contains("City Coords")) points.push_back(xy(v.at("City Coords")));
+        if (!points.empty()) lines_.push_back(std::move(points));
+      }
+    }
+  }
+
+  bool contains(const Eigen::Vector2d& p) const {
+    for (const Polyline2& ring : polygons_)
+      if (point_in_polygon(p, ring) || point_to_ring_distance(p, ring) <= kChangeMarginM) return true;
+    for (const Polyline2& line : lines_)
+      if (point_to_polyline_distance(p, line) <= kChangeMarginM) return true;
+    return false;
+  }
+  std::size_t size() const { return polygons_.size() + lines_.size(); }
+
+ private:
+  std::vector<Polyline2> polygons_, lines_;
+};
+
 struct TruthWorld {
+  std::unique_ptr<RealChangeRegions> changes;
   std::unique_ptr<WorldTexture> texture;
   std::unique_ptr<SimScene> scene;
   std::unique_ptr<PaintKinds> paint;
@@ -237,6 +276,7 @@ TruthWorld load_truth_world(const fs::path& truth_dir, const fs::path& log_dir, 
     w.texture = std::make_unique<WorldTexture>(WorldTexture::from_json(truth.at("world_texture")));
     w.scene = std::make_unique<SimScene>(true_ground(truth, truth_dir), true_boxes(truth));
     w.camera = true_camera(truth, camera, path);
+    w.changes = std::make_unique<RealChangeRegions>(truth.value("changes", json::array()));
   } catch (const json::exception& e) {
     fail(path.string(), "not a simulator truth file: {}", e.what());
   }
@@ -324,9 +364,11 @@ struct MarkingCounts {
   long on_paint_centre = 0;    // any paint as painted (dashes, bars) at the centre
   long on_kind_footprint = 0;  // same-kind paint in the 3 x 3 sub-pixel footprint
   long over_obstacle = 0;      // truth ray hits a box, ground behind within range
+  long in_real_change = 0;     // ground point in a true real-change region: not measured
   void add(const MarkingCounts& o) {
     rendered += o.rendered, on_kind += o.on_kind, on_paint_centre += o.on_paint_centre;
     on_kind_footprint += o.on_kind_footprint, over_obstacle += o.over_obstacle;
+    in_real_change += o.in_real_change;
   }
 };
 
@@ -345,8 +387,12 @@ MarkingCounts measure_markings(const cv::Mat& ego, const TruthCamera& cam, const
         ++c.over_obstacle;
         continue;
       }
-      ++c.rendered;
       const Eigen::Vector2d p = hit.point.head<2>();
+      if (w.changes->contains(p)) {
+        ++c.in_real_change;
+        continue;
+      }
+      ++c.rendered;
       const bool centre = w.paint->matches(kind, p);
       c.on_kind += centre;
       c.on_paint_centre += w.texture->paint_coverage(p.x(), p.y(), 0.0) > 0.0;
@@ -512,6 +558,7 @@ json marking_json(const MarkingCounts& m, const OcclusionCounts& occ) {
           {"marking_on_paint_as_painted", ratio(m.on_paint_centre, m.rendered)},
           {"marking_on_paint_footprint", ratio(m.on_kind_footprint, m.rendered)},
           {"marking_over_obstacle_px", m.over_obstacle},
+          {"marking_in_real_change_px", m.in_real_change},
           {"occluded_marking_px", occ.occluded},
           {"occluded_marking_drawn_px", occ.drawn},
           {"occluded_hidden_px", occ.occluded - occ.drawn},
@@ -547,6 +594,7 @@ json measure_ego_accuracy(const fs::path& out_root, const fs::path& truth_dir, c
               {"max_range_m", o.max_range_m},
               {"occlusion_reference", o.unoccluded_out_root.empty() ? "truth" : "unoccluded rendering"},
               {"crosswalks", w.paint->quads().size()},
+              {"real_changes_left_out", w.changes->size()},
               {"frames", json::array()}};
   MarkingCounts all;
   OcclusionCounts all_occ;

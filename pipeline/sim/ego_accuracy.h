@@ -19,7 +19,10 @@
 //       both a line and a crosswalk colour). Dashed lines count over their whole length (the map
 //       carries no dash phase; the TbV convention draws 1 m / 2 m dashes, the world 3 m / 9 m) and
 //       a crosswalk is its whole quad (the world paints bars, the map convention fills stripes):
-//       the figure measures registration, not paint conventions. No tolerance: the decision is
+//       the figure measures registration, not paint conventions. Ground points in a true
+//       real-change region (truth.json "changes": the world was edited away from the map, so the
+//       rendering rightly shows the stale map there) are left out and counted as
+//       marking_in_real_change_px. No tolerance: the decision is
 //       at the pixel centre, where both renderers sample. Reported beside it: the share that is
 //       paint at the centre with dashes and bars as painted (paint_coverage > 0), and the share
 //       whose pixel footprint (3 x 3 sub-pixel rays) touches same-kind paint.

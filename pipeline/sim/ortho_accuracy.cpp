@@ -11,6 +11,8 @@
 #include "core/error.h"
 #include "core/files.h"
 #include "core/logging.h"
+#include "core/manifest.h"
+#include "core/stage_outputs.h"
 #include "core/stage_runner.h"
 #include "core/version.h"
 #include "formats/image_io.h"
@@ -96,13 +98,13 @@ std::vector<FrameAccuracy> measure_ortho_accuracy(const fs::path& out_root, cons
   const GroundRaster ground =
       GroundRaster::load(log_dir / shard.files.ground_height, log_dir / shard.files.sim2);
   std::vector<FrameAccuracy> results;
+  const StageOutputs ortho(out_root / log_id / "ortho");
   for (const ShardFrame& frame : shard.frames) {
     const std::string ts = std::to_string(frame.timestamp_ns);
-    const fs::path ortho = out_root / log_id / "ortho";
-    const cv::Mat sensor = image::read_image(ortho / (ts + ".sensor.jpg"));
-    const cv::Mat valid = image::read_image(ortho / (ts + ".valid.png"));
+    const cv::Mat sensor = image::read_image(ortho.frame_file(frame.timestamp_ns, "sensor"));
+    const cv::Mat valid = image::read_image(ortho.frame_file(frame.timestamp_ns, "valid"));
     const BevCanvas canvas(Eigen::Vector2d(frame.city_SE3_ego.tx, frame.city_SE3_ego.ty), spec);
-    TBV_CHECK(sensor.rows == canvas.size_px() && valid.rows == canvas.size_px(), (ortho / ts).string(),
+    TBV_CHECK(sensor.rows == canvas.size_px() && valid.rows == canvas.size_px(), (ortho.dir() / ts).string(),
               "orthoimage is {} px, the canvas {} px", sensor.rows, canvas.size_px());
     const cv::Mat truth = truth_image(texture, canvas);
     cv::Mat valid_gray = valid;
@@ -116,7 +118,8 @@ std::vector<FrameAccuracy> measure_ortho_accuracy(const fs::path& out_root, cons
     // Coverage counts valid pixels (observed, or filled from observed neighbours within the
     // fill limit) where the log's raster knows the ground; the directly observed share is
     // reported beside it (forward casting leaves sub-pixel gaps beyond ~7 m, see ortho.md).
-    std::size_t ground_pixels = 0, valid_ground = 0, observed_ground = 0;
+    std::size_t ground_pixels = 0, valid_ground = 0, observed_ground = 0, corner_ground = 0, corner_valid = 0;
+    const Eigen::Vector2d ego(frame.city_SE3_ego.tx, frame.city_SE3_ego.ty);
     for (int row = 0; row < canvas.size_px(); ++row)
       for (int col = 0; col < canvas.size_px(); ++col) {
         const Eigen::Vector2d city = canvas.pixel_centre_to_city(col, row);
@@ -125,8 +128,14 @@ std::vector<FrameAccuracy> measure_ortho_accuracy(const fs::path& out_root, cons
         const std::uint8_t v = valid_gray.at<std::uint8_t>(row, col);
         valid_ground += v != 0;
         observed_ground += v == 255;
+        if ((city - ego).norm() > kCornerRangeM) {
+          ++corner_ground;
+          corner_valid += v != 0;
+        }
       }
     acc.coverage = ground_pixels ? static_cast<double>(valid_ground) / ground_pixels : 0.0;
+    acc.corner_ground_px = corner_ground;
+    acc.corner_coverage = corner_ground ? static_cast<double>(corner_valid) / corner_ground : 1.0;
     acc.coverage_observed = ground_pixels ? static_cast<double>(observed_ground) / ground_pixels : 0.0;
     acc.psnr_db = psnr_over(sensor, truth, observed);
     const int size = canvas.size_px() / 2 * 2;
@@ -139,8 +148,9 @@ std::vector<FrameAccuracy> measure_ortho_accuracy(const fs::path& out_root, cons
     acc.offset_px = std::hypot(shift.x, shift.y);
     acc.after_warmup = static_cast<int>(results.size()) >= options.warmup_frames;
     results.push_back(acc);
-    spdlog::info("{} frame {}: coverage {:.1f} %, PSNR {:.2f} dB, offset {:.3f} px", log_id, ts,
-                 100 * acc.coverage, acc.psnr_db, acc.offset_px);
+    spdlog::info("{} frame {}: coverage {:.1f} % (beyond {} m {:.1f} %), PSNR {:.2f} dB, offset {:.3f} px",
+                 log_id, ts, 100 * acc.coverage, kCornerRangeM, 100 * acc.corner_coverage, acc.psnr_db,
+                 acc.offset_px);
   }
   return results;
 }
@@ -150,10 +160,14 @@ json accuracy_to_json(const std::string& log_id, const std::vector<FrameAccuracy
   json out = {{"log_id", log_id}, {"warmup_frames", options.warmup_frames}, {"frames", json::array()}};
   auto mean_of = [&](bool only_after_warmup) {
     double coverage = 0, coverage_observed = 0, psnr = 0, offset = 0;
+    std::size_t corner_ground = 0;
+    double corner_valid = 0;
     int n = 0;
     for (const auto& f : frames) {
       if (only_after_warmup && !f.after_warmup) continue;
       coverage += f.coverage;
+      corner_ground += f.corner_ground_px;
+      corner_valid += f.corner_coverage * static_cast<double>(f.corner_ground_px);
       coverage_observed += f.coverage_observed;
       psnr += f.psnr_db;
       offset += f.offset_px;
@@ -163,6 +177,9 @@ json accuracy_to_json(const std::string& log_id, const std::vector<FrameAccuracy
     return json{{"frames", n},
                 {"coverage", coverage / n},
                 {"coverage_observed", coverage_observed / n},
+                // Over all corner ground pixels of the frames (frames without any weigh nothing).
+                {"corner_coverage", corner_ground ? corner_valid / static_cast<double>(corner_ground) : 1.0},
+                {"corner_ground_px", corner_ground},
                 {"psnr_db", psnr / n},
                 {"offset_px", offset / n}};
   };
@@ -170,6 +187,8 @@ json accuracy_to_json(const std::string& log_id, const std::vector<FrameAccuracy
     out["frames"].push_back({{"timestamp_ns", f.timestamp_ns},
                              {"coverage", f.coverage},
                              {"coverage_observed", f.coverage_observed},
+                             {"corner_coverage", f.corner_coverage},
+                             {"corner_ground_px", f.corner_ground_px},
                              {"coverage_window", f.coverage_window},
                              {"filled", f.filled},
                              {"psnr_db", f.psnr_db},
@@ -184,15 +203,16 @@ json accuracy_to_json(const std::string& log_id, const std::vector<FrameAccuracy
 
 int run_accuracy_main(int argc, char** argv) {
   CLI::App app(
-      "Measures the orthoimages of a simulated log against the simulator's ground truth and prints one "
-      "JSON object: per-frame coverage (observed share of the canvas), PSNR over observed pixels "
-      "(psnr_db) and registration offset (offset_px, phase correlation), with their means; when "
-      "OUT/<log_id>/egoview exists also the ego-view map's accuracy (\"egoview\", "
+      "Measures the views a run made of a simulated log against the simulator's ground truth and prints "
+      "one JSON object (\"views\" lists what was measured). BEV, when tbv-ortho completed: per-frame "
+      "coverage (valid share of the ground), corner_coverage (the same beyond 25 m from the ego), PSNR "
+      "over observed pixels (psnr_db) and registration offset (offset_px, phase correlation), with their "
+      "means. Ego view, when tbv-egoview completed: the map's accuracy (\"egoview\", "
       "ego_marking_on_paint, ego_corner_offset_px; see sim/ego_accuracy.h).",
       "tbv-accuracy");
   std::string out_root, truth_dir, log_dir, config_path, write_path, unoccluded_out;
   AccuracyOptions options;
-  app.add_option("--out", out_root, "Output root of the pipeline run (OUT/<log_id>/ortho, ingest)")
+  app.add_option("--out", out_root, "Output root of the pipeline run (OUT/<log_id>/ingest, ortho, egoview)")
       ->required();
   app.add_option("--truth", truth_dir, "The log's ground-truth folder LOGS_ROOT/<log_id>.truth")->required();
   app.add_option("--config", config_path, "Config the run used (bev section; default configs/default.yaml)");
@@ -215,11 +235,25 @@ int run_accuracy_main(int argc, char** argv) {
     fs::path dir = log_dir;
     if (dir.filename().empty()) dir = dir.parent_path();
     const std::string log_id = dir.filename().string();
-    const auto frames =
-        measure_ortho_accuracy(out_root, truth_dir, dir, BevCanvasSpec::from_config(config), options);
-    json result = accuracy_to_json(log_id, frames, options);
+    // The views the run has: a stage folder with an ok record (a failed or absent stage is not
+    // measured; an ego-view-only run needs no ortho stages).
+    const auto has_view = [&](const char* stage) {
+      const auto record = read_record(fs::path(out_root) / log_id / stage);
+      return record && record->ok();
+    };
+    const bool bev = has_view("ortho"), ego = has_view("egoview");
+    TBV_CHECK(bev || ego, (fs::path(out_root) / log_id).string(),
+              "neither tbv-ortho nor tbv-egoview has completed for this log: nothing to measure");
+    json result = {{"log_id", log_id}, {"views", json::array()}};
+    if (bev) {
+      const auto frames =
+          measure_ortho_accuracy(out_root, truth_dir, dir, BevCanvasSpec::from_config(config), options);
+      result.update(accuracy_to_json(log_id, frames, options));
+      result["views"].push_back("bev");
+    }
     // The ego-view map, when tbv-egoview ran on the log (sim/ego_accuracy.h).
-    if (fs::exists(fs::path(out_root) / log_id / "egoview" / "frames.json")) {
+    if (ego) {
+      result["views"].push_back("egoview");
       result["egoview"] = measure_ego_accuracy(out_root, truth_dir, dir, config, unoccluded_out);
       result["ego_marking_on_paint"] = result["egoview"]["mean"]["marking_on_paint"];
       result["ego_corner_offset_px"] = result["egoview"]["mean"]["corner_offset_px"];

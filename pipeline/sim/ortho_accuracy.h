@@ -8,9 +8,13 @@
 //   psnr_db    PSNR over directly observed pixels (RGB, peak 255)
 //   offset_px  length of the sub-pixel shift that best aligns output and truth (phase
 //              correlation of the luminance, unobserved pixels set to the mean)
-// When OUT/<id>/egoview exists, run_accuracy_main adds the ego-view figures of
-// sim/ego_accuracy.h under "egoview" and copies ego_marking_on_paint / ego_corner_offset_px to
-// the top level.
+//   corner_coverage  the coverage of the crop's ground farther than kCornerRangeM (25 m, the
+//              reference's casting range) from the ego, 2-D: the corners of the +-20 m square,
+//              which a 25 m range cut never observes
+// run_accuracy_main measures the views the run has: the BEV figures above when OUT/<id>/ortho
+// holds an ok record, and the ego-view figures of sim/ego_accuracy.h under "egoview" (with
+// ego_marking_on_paint / ego_corner_offset_px copied to the top level) when OUT/<id>/egoview
+// does; "views" lists them, and a run with neither is an error.
 // It lives beside the simulator because it needs the truth; no production stage links it.
 #include <nlohmann/json.hpp>
 
@@ -20,8 +24,13 @@
 
 namespace tbv {
 
+/// Ground beyond this 2-D distance from the ego counts towards corner_coverage.
+inline constexpr double kCornerRangeM = 25.0;
+
 struct FrameAccuracy {
   std::int64_t timestamp_ns = 0;
+  double corner_coverage = 0;    // valid / ground pixels farther than kCornerRangeM (1 when none)
+  std::size_t corner_ground_px = 0;
   double coverage = 0;           // valid (observed or filled) / pixels where the raster knows the ground
   double coverage_observed = 0;  // directly observed / pixels where the raster knows the ground
   double coverage_window = 0;    // valid / all pixels of the window

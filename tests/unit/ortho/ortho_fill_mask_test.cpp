@@ -1,6 +1,11 @@
 // Hole filling, the valid-mask values, quantities of the view-quality key and the TbV ego masks.
 #include <gtest/gtest.h>
 
+#include <cmath>
+
+#include "core/config.h"
+#include "core/error.h"
+
 #include "ortho/ego_mask.h"
 #include "ortho/hole_fill.h"
 #include "ortho/ortho_renderer.h"
@@ -50,6 +55,96 @@ TEST(OrthoHoleFill, BlendsTheRimAndRespectsTheLimit) {
   for (int c = 32; c < 50; ++c) EXPECT_EQ(valid.at<std::uint8_t>(15, c), kValidNever) << c;
 }
 
+/// An affine colour (x, y in pixels): exact integers everywhere, within 0..255 on 80 x 80.
+cv::Vec3b affine_colour(int x, int y) {
+  return cv::Vec3b(static_cast<std::uint8_t>(10 + x + y), static_cast<std::uint8_t>(200 - x - y),
+                   static_cast<std::uint8_t>(50 + 2 * x));
+}
+
+bool in_triangle(cv::Point p, cv::Point a, cv::Point b, cv::Point c) {
+  const auto edge = [](cv::Point u, cv::Point v, cv::Point q) {
+    return static_cast<long>(v.x - u.x) * (q.y - u.y) - static_cast<long>(v.y - u.y) * (q.x - u.x);
+  };
+  const long d1 = edge(a, b, p), d2 = edge(b, c, p), d3 = edge(c, a, p);
+  return (d1 >= 0 && d2 >= 0 && d3 >= 0) || (d1 <= 0 && d2 <= 0 && d3 <= 0);
+}
+
+// Linear interpolation over a triangulation reproduces an affine function exactly inside the
+// convex hull of the samples and invents nothing outside it.
+TEST(OrthoLinearFill, ReproducesAnAffineFunctionInsideTheHullOnly) {
+  const cv::Point a(5, 5), b(72, 12), c(20, 74);  // the hull: these are samples
+  cv::Mat rgb(80, 80, CV_8UC3, cv::Scalar(0, 0, 0));
+  cv::Mat valid(80, 80, CV_8U, cv::Scalar(kValidNever));
+  int samples = 0;
+  for (int y = 0; y < 80; ++y)
+    for (int x = 0; x < 80; ++x) {
+      const cv::Point p(x, y);
+      const bool corner = p == a || p == b || p == c;
+      // A sparse irregular pattern plus a solid block (its inside is not triangulated).
+      const bool sampled = (x * 7 + y * 13) % 11 == 0 || (x >= 25 && x < 40 && y >= 20 && y < 35);
+      if (!corner && !(sampled && in_triangle(p, a, b, c))) continue;
+      rgb.at<cv::Vec3b>(p) = affine_colour(x, y);
+      valid.at<std::uint8_t>(p) = kValidObserved;
+      ++samples;
+    }
+  const std::size_t filled = fill_linear_triangulation(rgb, valid);
+  EXPECT_GT(filled, 1000u);
+  std::size_t inside = 0;
+  for (int y = 0; y < 80; ++y)
+    for (int x = 0; x < 80; ++x) {
+      const cv::Point p(x, y);
+      if (in_triangle(p, a, b, c)) {
+        ++inside;
+        EXPECT_NE(valid.at<std::uint8_t>(p), kValidNever) << p;
+        EXPECT_EQ(rgb.at<cv::Vec3b>(p), affine_colour(x, y)) << p;
+      } else {
+        EXPECT_EQ(valid.at<std::uint8_t>(p), kValidNever) << p;
+        EXPECT_EQ(rgb.at<cv::Vec3b>(p), cv::Vec3b(0, 0, 0)) << p;
+      }
+    }
+  EXPECT_EQ(inside, filled + static_cast<std::size_t>(samples));
+  // Deterministic: a second run gives the same image.
+  cv::Mat rgb2(80, 80, CV_8UC3, cv::Scalar(0, 0, 0)), valid2(80, 80, CV_8U, cv::Scalar(kValidNever));
+  for (int y = 0; y < 80; ++y)
+    for (int x = 0; x < 80; ++x)
+      if (valid.at<std::uint8_t>(y, x) == kValidObserved) {
+        rgb2.at<cv::Vec3b>(y, x) = rgb.at<cv::Vec3b>(y, x);
+        valid2.at<std::uint8_t>(y, x) = kValidObserved;
+      }
+  fill_linear_triangulation(rgb2, valid2);
+  EXPECT_EQ(cv::norm(rgb, rgb2, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(valid, valid2, cv::NORM_INF), 0.0);
+}
+
+TEST(OrthoLinearFill, FewerThanThreeSamplesOrACollinearSetFillNothing) {
+  cv::Mat rgb(20, 20, CV_8UC3, cv::Scalar(0, 0, 0));
+  cv::Mat valid(20, 20, CV_8U, cv::Scalar(kValidNever));
+  valid.at<std::uint8_t>(3, 3) = valid.at<std::uint8_t>(10, 12) = kValidObserved;
+  EXPECT_EQ(fill_linear_triangulation(rgb, valid), 0u);
+  valid.row(5).setTo(cv::Scalar(kValidObserved));
+  valid.at<std::uint8_t>(3, 3) = valid.at<std::uint8_t>(10, 12) = kValidNever;
+  EXPECT_EQ(fill_linear_triangulation(rgb, valid), 0u);
+}
+
+// ortho.max_range_m: crop (default: the crop's corner distance + margin), none, or metres.
+TEST(OrthoOptions, RangeRuleCropNoneOrMetres) {
+  const auto options = [](const std::string& yaml) { return OrthoOptions::from_config(Config::from_yaml(yaml, "t.yaml")); };
+  EXPECT_DOUBLE_EQ(options("bev: {half_extent_m: 20}").max_range_m, std::sqrt(2.0) * 20.0 + kCropRangeMarginM);
+  EXPECT_DOUBLE_EQ(options("bev: {half_extent_m: 30}\northo: {max_range_m: crop}").max_range_m,
+                   std::sqrt(2.0) * 30.0 + kCropRangeMarginM);
+  EXPECT_TRUE(std::isinf(options("ortho: {max_range_m: none}").max_range_m));
+  EXPECT_DOUBLE_EQ(options("ortho: {max_range_m: 25}").max_range_m, 25.0);
+  EXPECT_THROW(options("ortho: {max_range_m: far}"), Error);
+  EXPECT_THROW(options("ortho: {max_range_m: -1}"), Error);
+  EXPECT_EQ(options("ortho: {fill: linear_triangulation}").fill, GapFill::linear_triangulation);
+  EXPECT_EQ(options("{}").fill, GapFill::closing);
+  EXPECT_THROW(options("ortho: {fill: nearest}"), Error);
+  // Every point of the crop is within the default range of a camera 2 m from the ego origin
+  // and 2 m above the ground.
+  const double corner = std::hypot(std::sqrt(2.0) * 20.0 + 2.0, 2.0);
+  EXPECT_LT(corner, options("{}").max_range_m);
+}
+
 TEST(OrthoQuality, KeyOrdersFootprintThenRecencyThenCameraOrder) {
   EXPECT_LT(observation_key(100, 1, 6), observation_key(101, 9, 0));  // smaller footprint first
   EXPECT_LT(observation_key(100, 9, 6), observation_key(100, 8, 0));  // then the more recent cast
@@ -65,6 +160,7 @@ TEST(OrthoQuality, DecodeScaleKeepsFullResolutionAtTbvSizes) {
   const PinholeCamera front("ring_front_center", 1550, 2048, 1686.2, 1686.2, 771.3, 1030.5, mount);
   const PinholeCamera ring("ring_side_left", 1024, 775, 842.0, 842.0, 511.0, 387.0, mount);
   OrthoOptions o;
+  o.max_range_m = 25.0;
   EXPECT_EQ(decode_scale_for(front, o, 0.02), 1);
   EXPECT_EQ(decode_scale_for(ring, o, 0.02), 1);
   EXPECT_EQ(decode_scale_for(front, o, 0.10), 4);  // 4 * 25 / 1686 = 5.9 cm <= 10 cm
