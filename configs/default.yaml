@@ -82,17 +82,30 @@ ortho:
   mode: raycast
   # Images kept per camera (TbV: 10, i.e. <= 70 images); frames use only past and present casts.
   ring_buffer_per_camera: 10
-  # A ground point is used only within this Euclidean distance of the camera centre (TbV: 25 m).
-  max_range_m: 25.0
+  # Casting range, Euclidean from the camera centre to the ground point: crop = every point of
+  # the frame's crop is in range: sqrt(2) * bev.half_extent_m + 5 m (33.3 m at 20 m; the 5 m
+  # cover the camera's offset from the ego, its height, the image's 25 ms from the sweep and
+  # relief), so the crop's corners (28.3 m from the ego) are observed; none = no cut, the ground
+  # mesh bounds the rays (the reference: no t test, its +-25 m mesh is the only limit); or a
+  # number of metres (25 was the old default, which left the corners beyond 25 m unobserved).
+  # docs/stages/ortho.md "Casting range", docs/parity.md.
+  max_range_m: crop
   # Hits closer than this to the camera centre (and all behind it) are impossible (ray tnear).
   min_range_m: 0.01
   # The AV2 "is ground" filter against the 0.3 m ground raster: keep |z - h| <= threshold or z < h.
   ground_filter: true
   ground_filter_threshold_m: 0.3
-  # Holes inside the observed region narrower than about 2x this (px) are filled from their rim
-  # (valid mask 128); 0 = no filling. Never-observed pixels stay 0 in the valid mask.
+  # How gaps are filled (valid mask 128; never-observed pixels stay 0): closing = holes inside
+  # the observed region narrower than about 2 x hole_fill_max_px are grown from their rim;
+  # linear_triangulation = the reference: linear interpolation over the Delaunay triangulation
+  # of the observed pixels, everywhere inside their convex hull (smears across large gaps, and
+  # costs ~seconds per frame). docs/stages/ortho.md "Hole filling".
+  fill: closing
+  # closing: the fill limit in px; 0 = no filling.
   hole_fill_max_px: 8
-  # jpg: <ts>.sensor.jpg at jpeg_quality (4:2:0); png: lossless <ts>.sensor.png.
+  # jpg: <ts>.sensor.jpg at jpeg_quality (4:2:0); png: lossless <ts>.sensor.png. Readers find
+  # the file through the stage's record (core/stage_outputs.h), whichever it is. The reference
+  # writes JPEG at OpenCV's default quality, 95.
   output_format: jpg
   jpeg_quality: 90
   # libjpeg-turbo DCT scaling of the camera JPEGs: 0 = auto per camera (the largest 1/s whose
@@ -111,6 +124,11 @@ rasterize:
   # false = pixel-aligned with the orthoimage (default); true = the reference's map window
   # origin trunc(e) - 20 m, offset by frac(e) from the sensor image (for comparison only).
   reference_window_offset: false
+  # The order entities are drawn in (later wins where they overlap: shared boundaries drawn by
+  # both lanes, overlapping crosswalks) and perturbation candidates are listed in: id (sorted
+  # ids, independent of how the file lists them) or file (the map file's order, as the
+  # reference iterates). Read by tbv-rasterize and tbv-perturb.
+  entity_order: id
   line_width_m: 0.12          # single lines (TbV: 6 px)
   double_line_width_m: 0.24   # each line of a double mark (TbV: 12 px)
   double_line_offset_m: 0.152 # each line of a double mark this far left/right (TbV: 7.6 px)
