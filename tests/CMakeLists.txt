@@ -147,3 +147,11 @@ if(TARGET tbv-changefreq)
   set_tests_properties(changefreq_sim_test PROPERTIES LABELS e2e TIMEOUT 120 FIXTURES_REQUIRED train_corpus
                        ENVIRONMENT "TBV_TRAIN_CORPUS_DIR=${train_corpus_dir}")
 endif()
+
+# ortho.output_format: png through make corpus, tbv-report and tbv-accuracy.
+add_test(NAME png_output_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/png_output_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(png_output_test PROPERTIES LABELS e2e TIMEOUT 1200 RUN_SERIAL TRUE)
+
+# configs/reference.yaml: every reference-parity switch takes effect (docs/parity.md).
+add_test(NAME reference_config_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/reference_config_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(reference_config_test PROPERTIES LABELS e2e TIMEOUT 1200 RUN_SERIAL TRUE)

@@ -309,7 +309,7 @@ StageOutcome EgoViewStage::run(const StageContext& context) {
   if (labelled)
     write_file_atomic(
         context.staging_dir / "labels.json",
-        json{{"format", "tbvgen.egoview_labels/1"}, {"log_id", context.log_id}, {"frames", std::move(labels)}}
+        json{{"format", "tbvgen.egoview_labels/2"}, {"log_id", context.log_id}, {"frames", std::move(labels)}}
                 .dump(2) +
             "\n");
   if (rendered > 0)

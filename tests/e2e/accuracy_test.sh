@@ -3,12 +3,16 @@
 # (when the shared sample data is present) a real-log-mode log go through ingest -> groundmesh ->
 # ortho, and tbv-accuracy compares every orthoimage with the simulator's world texture.
 # Floors (after warm-up): registration offset < 1 px (2 cm); coverage > 80 % (valid share of the
-# window's ground);
+# window's ground); corner coverage >= 90 % (the same beyond 25 m from the ego: the crop's corners,
+# which a 25 m casting range never observes);
 # PSNR above PSNR_FLOOR_DB (default 20 dB, see docs/stages/ortho.md for why).
 # The ego-view map (tbv-egoview on the same logs, measured by sim/ego_accuracy.h from the truth):
 # rendered marking pixels within 30 m on same-kind paint > 90 %, median crosswalk-corner offset
 # < EGO_CORNER_FLOOR_PX (default 3 px), markings drawn over parked cars < 2 % of the occluded
 # marking pixels, with at least EGO_MIN_HIDDEN_PX correctly hidden ones on the procedural log.
+# Then an ego-view-only run (ingest + egoview, no ortho stages) of a procedural log whose world
+# lost a crosswalk (the demo's --changes delete_crosswalk:1) must be measurable, with the stale
+# crosswalk's pixels left out of the on-paint figure (> 90 % again).
 #   accuracy_test.sh BUILD_DIR          writes BUILD_DIR/test-scratch/accuracy_test/*.json
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/../.." && pwd)
@@ -58,9 +62,11 @@ import json, sys
 r = json.load(open(sys.argv[1])); floor = float(sys.argv[2]); corner_floor = float(sys.argv[3])
 min_hidden = int(sys.argv[4])
 m = r["mean_after_warmup"] or r["mean"]
-ok = m["offset_px"] < 1.0 and m["coverage"] > 0.8 and m["psnr_db"] > floor
+ok = m["offset_px"] < 1.0 and m["coverage"] > 0.8 and m["psnr_db"] > floor and m["corner_coverage"] >= 0.9
 print(f"{'PASS' if ok else 'FAIL'}: {r['log_id']}: {m['frames']} frames after warm-up: offset {m['offset_px']:.3f} px, "
-      f"coverage {100 * m['coverage']:.1f} % (observed {100 * m['coverage_observed']:.1f} %), PSNR {m['psnr_db']:.2f} dB (floor {floor} dB)")
+      f"coverage {100 * m['coverage']:.1f} % (observed {100 * m['coverage_observed']:.1f} %), "
+      f"corner coverage {100 * m['corner_coverage']:.1f} % of {m['corner_ground_px']} px (floor 90 %), "
+      f"PSNR {m['psnr_db']:.2f} dB (floor {floor} dB)")
 e = r["egoview"]["mean"]
 corner = r["ego_corner_offset_px"]
 # The real log's first 3 s see no crosswalk corner within 30 m: corners are required on the
@@ -76,4 +82,22 @@ print(f"{'PASS' if ego_ok else 'FAIL'}: {r['log_id']}: ego view, {e['frames']} f
 sys.exit(0 if ok and ego_ok else 1)
 PY
 done
+
+# The ego view alone, on a log whose world lost the crosswalk nearest the drive.
+ego_id=$("$bin/tbv-simulate" --out "$work/logs-ego" --seed 1 --duration "${EGO_SECONDS:-4}" --changes delete_crosswalk:1 | tail -n1)
+"$bin/tbv-ingest" --config configs/test.yaml --out "$work/out-ego" -q "$work/logs-ego/$ego_id"
+"$bin/tbv-egoview" --config configs/test.yaml "${ego_world[@]}" --out "$work/out-ego" -q "$work/logs-ego/$ego_id"
+"$bin/tbv-accuracy" --config configs/test.yaml --out "$work/out-ego" --truth "$work/logs-ego/$ego_id.truth" \
+  --write "$work/$ego_id.ego.json" "$work/logs-ego/$ego_id" > /dev/null
+python3 - "$work/$ego_id.ego.json" <<'PY' || status=1
+import json, sys
+r = json.load(open(sys.argv[1]))
+e = r["egoview"]["mean"]
+ok = (r["views"] == ["egoview"] and "mean" not in r and r["ego_marking_on_paint"] > 0.9
+      and e["marking_in_real_change_px"] > 0 and r["egoview"]["real_changes_left_out"] == 1)
+print(f"{'PASS' if ok else 'FAIL'}: {r['log_id']}: ego view only (views {r['views']}), {e['frames']} frames: markings on "
+      f"paint {100 * r['ego_marking_on_paint']:.1f} % of {e['marking_px']} px, {e['marking_in_real_change_px']} px on "
+      f"the deleted crosswalk left out")
+sys.exit(0 if ok else 1)
+PY
 exit $status

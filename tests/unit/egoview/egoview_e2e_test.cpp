@@ -188,7 +188,7 @@ TEST(EgoViewE2E, LabelsUnderBothVisibilityRules) {
       (dir / "annotations.json").string(), out.string(), log_dir.string()));
   ASSERT_EQ(ego_run.exit_code, 0) << ego_run.output;
   const auto labels = nlohmann::json::parse(read_file(out / log_id / "egoview" / "labels.json"));
-  ASSERT_EQ(labels.at("format"), "tbvgen.egoview_labels/1");
+  ASSERT_EQ(labels.at("format"), "tbvgen.egoview_labels/2");
   const auto& frame = labels.at("frames").at(0);
   EXPECT_EQ(frame.at("timestamp_ns").get<std::int64_t>(), shard.frames.front().timestamp_ns);
   for (const char* rule : {"reference", "occlusion_aware"}) {
