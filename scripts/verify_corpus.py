@@ -7,7 +7,8 @@ Checks that OUT/manifest.json is a tbvgen.corpus_manifest/3, that every shard it
 with the listed size and sha256 and no unlisted .tar lies beside them, and reads every shard
 with `tarfile`: members are grouped by sample key (WebDataset: the path without its
 extensions), keys are <log_id>/<ts>__bev or <log_id>/<ts>__ego of the shard's own log, members of
-a sample are consecutive, a BEV sample has exactly .json, .sensor.jpg, .valid.png and one
+a sample are consecutive, a BEV sample has exactly .json, .sensor.jpg (or .sensor.png with
+ortho.output_format: png), .valid.png and one
 .map.<variant>.png per entry of its JSON's "variants" (an ego-view sample the same without
 .valid.png), the variants are in class-index order starting with no_change, negatives carry a
 sidecar and is_match false, every image member is a PNG or JPEG by its magic bytes, and the
@@ -24,6 +25,9 @@ import tarfile
 
 VIEW_OF_SUFFIX = {"__bev": "bev", "__ego": "egoview"}
 IMAGES = {"bev": {".sensor.jpg", ".valid.png"}, "egoview": {".sensor.jpg"}}
+# ortho.output_format: png gives the BEV sample a .sensor.png instead (the member keeps the
+# extension tbv-ortho wrote).
+PNG_BEV_IMAGES = {".sensor.png", ".valid.png"}
 CLASS_INDEX = {"no_change": 0, "delete_crosswalk": 1, "insert_crosswalk": 2, "change_lane_marking_color": 3,
                "delete_lane_marking": 4, "add_bike_lane": 5, "change_lane_boundary_dash_solid": 6}
 
@@ -70,7 +74,8 @@ def check_sample(where, key, members, shard_log_id, errors, totals):
             errors.append(f"{where}: sample {key}: {v.get('variant')} has class_index {v.get('class_index')}")
         if v.get("variant") != "no_change" and (v.get("is_match") or "sidecar" not in v):
             errors.append(f"{where}: sample {key}: negative {v.get('variant')} must have is_match false and a sidecar")
-    expected = {".json"} | IMAGES[view] | {f".map.{n}.png" for n in names}
+    images = PNG_BEV_IMAGES if view == "bev" and ".sensor.png" in members else IMAGES[view]
+    expected = {".json"} | images | {f".map.{n}.png" for n in names}
     if set(members) != expected:
         errors.append(f"{where}: {view} sample {key} has members {sorted(members)}, expected {sorted(expected)}")
     for suffix, data in members.items():

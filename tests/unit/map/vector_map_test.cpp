@@ -8,6 +8,7 @@
 #include <limits>
 
 #include "core/error.h"
+#include "core/files.h"
 #include "test_support.h"
 
 namespace tbv {
@@ -153,6 +154,46 @@ TEST(VectorMapReal, BothMapsRoundTripThroughJsonText) {
     EXPECT_EQ(back.to_json_text(), text);  // deterministic and stable
     EXPECT_EQ(map.to_json_text(), text);
   }
+}
+
+// rasterize.entity_order: file keeps the order of the keys in the text. The sample map lists its
+// lanes by ascending id but its crossings and drivable areas descending (2356431, 2356430, ...).
+TEST(VectorMapReal, FileOrderKeepsTheKeysOrderAndIdOrderSorts) {
+  TBV_REQUIRE_SAMPLE_DATA(data);
+  const fs::path file = map_archive(data / "av2_sensor" / testing::kSampleLogId);
+  const VectorMap by_id = VectorMap::load_file(file);
+  const VectorMap by_file = VectorMap::load_file(file, EntityOrder::file);
+  const auto keys = [&](const char* collection) {
+    std::vector<std::int64_t> ids;
+    for (const auto& [key, value] : nlohmann::ordered_json::parse(read_file(file)).at(collection).items())
+      ids.push_back(std::stoll(key));
+    return ids;
+  };
+  const auto ids = [](const auto& entities) {
+    std::vector<std::int64_t> out;
+    for (const auto& e : entities) out.push_back(e.id);
+    return out;
+  };
+  EXPECT_EQ(ids(by_file.pedestrian_crossings), keys("pedestrian_crossings"));
+  EXPECT_EQ(ids(by_file.lane_segments), keys("lane_segments"));
+  EXPECT_EQ(ids(by_file.drivable_areas), keys("drivable_areas"));
+  ASSERT_EQ(by_file.pedestrian_crossings.size(), 11u);
+  EXPECT_EQ(by_file.pedestrian_crossings.front().id, 2356431);
+  EXPECT_GT(by_file.pedestrian_crossings.front().id, by_file.pedestrian_crossings.back().id);
+  EXPECT_TRUE(std::is_sorted(by_id.pedestrian_crossings.begin(), by_id.pedestrian_crossings.end(),
+                             [](const auto& a, const auto& b) { return a.id < b.id; }));
+  // The same entities either way, and lookups work in file order.
+  auto sorted = by_file;
+  std::sort(sorted.pedestrian_crossings.begin(), sorted.pedestrian_crossings.end(),
+            [](const auto& a, const auto& b) { return a.id < b.id; });
+  std::sort(sorted.drivable_areas.begin(), sorted.drivable_areas.end(),
+            [](const auto& a, const auto& b) { return a.id < b.id; });
+  EXPECT_EQ(sorted.pedestrian_crossings, by_id.pedestrian_crossings);
+  EXPECT_EQ(sorted.drivable_areas, by_id.drivable_areas);
+  EXPECT_EQ(by_file.lane_segments, by_id.lane_segments);
+  for (const LaneSegment& lane : by_id.lane_segments) ASSERT_NE(by_file.find_lane(lane.id), nullptr);
+  EXPECT_EQ(parse_entity_order("file", "t"), EntityOrder::file);
+  EXPECT_THROW(parse_entity_order("random", "t"), Error);
 }
 
 TEST(VectorMapParse, ToleratesTheRealQuirks) {
