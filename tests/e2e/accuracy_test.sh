@@ -14,6 +14,8 @@
 # lost a crosswalk (the demo's --changes delete_crosswalk:1) must be measurable, with the stale
 # crosswalk's pixels left out of the on-paint figure (> 90 % again).
 #   accuracy_test.sh BUILD_DIR          writes BUILD_DIR/test-scratch/accuracy_test/*.json
+#   ORTHO_SET=key=value (e.g. ortho.max_range_m=25, the old casting range) overrides one ortho key
+#   for a comparison run (docs/parity.md); the floors stay the same.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/../.." && pwd)
 build=$(cd "${1:?usage: accuracy_test.sh BUILD_DIR}" && pwd)
@@ -45,7 +47,7 @@ fi
 status=0
 for id in "${logs[@]}"; do
   for stage in ingest groundmesh ortho; do
-    "$bin/tbv-$stage" --config configs/test.yaml --out "$work/out" -q "$work/logs/$id"
+    "$bin/tbv-$stage" --config configs/test.yaml ${ORTHO_SET:+--set "$ORTHO_SET"} --out "$work/out" -q "$work/logs/$id"
   done
   "$bin/tbv-egoview" --config configs/test.yaml "${ego_world[@]}" --out "$work/out" -q "$work/logs/$id"
   # The same frames without the depth test: what "would be drawn" behind a parked car.
