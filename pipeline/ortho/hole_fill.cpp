@@ -56,7 +56,8 @@ std::vector<cv::Point2f> rim_points(const cv::Mat& valid) {
 
 /// Twice the signed area of (a, b, p), exact for integer pixel coordinates.
 std::int64_t edge_function(const cv::Point& a, const cv::Point& b, const cv::Point& p) {
-  return static_cast<std::int64_t>(b.x - a.x) * (p.y - a.y) - static_cast<std::int64_t>(b.y - a.y) * (p.x - a.x);
+  return static_cast<std::int64_t>(b.x - a.x) * (p.y - a.y) -
+         static_cast<std::int64_t>(b.y - a.y) * (p.x - a.x);
 }
 
 /// Fills the unobserved pixels of one triangle (integer vertices) by barycentric interpolation
@@ -69,8 +70,10 @@ std::size_t fill_triangle(cv::Mat& rgb, cv::Mat& valid, cv::Point a, cv::Point b
     area = -area;
   }
   const cv::Vec3b ca = rgb.at<cv::Vec3b>(a), cb = rgb.at<cv::Vec3b>(b), cc = rgb.at<cv::Vec3b>(c);
-  const int x0 = std::max(0, std::min({a.x, b.x, c.x})), x1 = std::min(rgb.cols - 1, std::max({a.x, b.x, c.x}));
-  const int y0 = std::max(0, std::min({a.y, b.y, c.y})), y1 = std::min(rgb.rows - 1, std::max({a.y, b.y, c.y}));
+  const int x0 = std::max(0, std::min({a.x, b.x, c.x})),
+            x1 = std::min(rgb.cols - 1, std::max({a.x, b.x, c.x}));
+  const int y0 = std::max(0, std::min({a.y, b.y, c.y})),
+            y1 = std::min(rgb.rows - 1, std::max({a.y, b.y, c.y}));
   std::size_t filled = 0;
   for (int y = y0; y <= y1; ++y) {
     auto* v = valid.ptr<std::uint8_t>(y);
@@ -78,7 +81,8 @@ std::size_t fill_triangle(cv::Mat& rgb, cv::Mat& valid, cv::Point a, cv::Point b
     for (int x = x0; x <= x1; ++x) {
       if (v[x] != kValidNever) continue;
       const cv::Point p(x, y);
-      const std::int64_t wa = edge_function(b, c, p), wb = edge_function(c, a, p), wc = edge_function(a, b, p);
+      const std::int64_t wa = edge_function(b, c, p), wb = edge_function(c, a, p),
+                         wc = edge_function(a, b, p);
       if (wa < 0 || wb < 0 || wc < 0) continue;
       for (int k = 0; k < 3; ++k) {
         const std::int64_t num = wa * ca[k] + wb * cb[k] + wc * cc[k];
@@ -103,7 +107,9 @@ std::size_t fill_linear_triangulation(cv::Mat& rgb, cv::Mat& valid) {
   std::vector<cv::Vec6f> triangles;
   subdiv.getTriangleList(triangles);  // only triangles between real points (inside the rect)
   std::size_t filled = 0;
-  const auto corner = [](float x, float y) { return cv::Point(static_cast<int>(std::lround(x)), static_cast<int>(std::lround(y))); };
+  const auto corner = [](float x, float y) {
+    return cv::Point(static_cast<int>(std::lround(x)), static_cast<int>(std::lround(y)));
+  };
   for (const cv::Vec6f& t : triangles)
     filled += fill_triangle(rgb, valid, corner(t[0], t[1]), corner(t[2], t[3]), corner(t[4], t[5]));
   return filled;

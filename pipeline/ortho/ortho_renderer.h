@@ -71,7 +71,7 @@ struct OrthoOptions {
   double max_range_m = std::sqrt(2.0) * 20.0 + kCropRangeMarginM;
   double min_range_m = 0.01;  // tnear: hits at or behind the camera are impossible
   double ground_filter_threshold_m = 0.3;
-  bool ground_filter = true;          // needs a GroundRaster
+  bool ground_filter = true;  // needs a GroundRaster
   GapFill fill = GapFill::closing;
   int hole_fill_max_px = 8;           // closing: 0 = no hole filling
   std::string output_format = "jpg";  // jpg | png

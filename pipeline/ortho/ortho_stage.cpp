@@ -392,8 +392,6 @@ StageOutcome OrthoStage::run(const StageContext& context) {
                     {"log_id", context.log_id},
                     {"mode", to_string(options.mode)},
                     {"output_format", options.output_format},
-                    {"max_range_m", std::isfinite(options.max_range_m) ? json(options.max_range_m) : json(nullptr)},
-                    {"fill", to_string(options.fill)},
                     {"canvas",
                      {{"size_px", BevCanvas(Eigen::Vector2d::Zero(), spec).size_px()},
                       {"resolution_m_per_px", spec.resolution_m_per_px},
@@ -403,7 +401,11 @@ StageOutcome OrthoStage::run(const StageContext& context) {
                     {"images_missing", images_missing},
                     {"images_bad", skipped_images.count()},
                     {"frames", frames}};
-  write_file_atomic(context.staging_dir / kOrthoFramesFile, doc.dump(2) + "\n");
+  // With the casting range (null = no cut) and the gap filling the frames were made with.
+  json written = doc;
+  written["max_range_m"] = std::isfinite(options.max_range_m) ? json(options.max_range_m) : json(nullptr);
+  written["fill"] = to_string(options.fill);
+  write_file_atomic(context.staging_dir / kOrthoFramesFile, written.dump(2) + "\n");
 
   const double n = std::max<double>(1.0, static_cast<double>(frames.size()));
   const PhaseTimes& t = renderer.times();

@@ -23,10 +23,9 @@ constexpr std::array kNoneColour{
     M::DoubleDashWhite, M::DashedYellow,    M::DashSolidYellow,  M::DoubleSolidYellow, M::DashedWhite};
 // The same without the two edits the dash/solid change owns when it may paint implicit
 // boundaries (kNoneStructure below), in the same order.
-constexpr std::array kNoneColourWithoutStructure{M::SolidDashYellow, M::DoubleSolidWhite,
-                                                 M::DoubleDashYellow, M::SolidYellow,
-                                                 M::DoubleDashWhite,  M::DashedYellow,
-                                                 M::DashSolidYellow,  M::DoubleSolidYellow};
+constexpr std::array kNoneColourWithoutStructure{M::SolidDashYellow, M::DoubleSolidWhite, M::DoubleDashYellow,
+                                                 M::SolidYellow,     M::DoubleDashWhite,  M::DashedYellow,
+                                                 M::DashSolidYellow, M::DoubleSolidYellow};
 
 constexpr std::array kSolidWhiteStructure{M::DashedWhite, M::DoubleSolidWhite, M::DoubleDashWhite};
 constexpr std::array kDashedWhiteStructure{M::SolidWhite};
@@ -81,7 +80,8 @@ std::span<const LaneMarkType> structure_substitutes(LaneMarkType current, bool a
   }
 }
 
-std::optional<ChangeType> mark_edit_class(LaneMarkType from, LaneMarkType to, bool structure_allows_implicit) {
+std::optional<ChangeType> mark_edit_class(LaneMarkType from, LaneMarkType to,
+                                          bool structure_allows_implicit) {
   const auto holds = [to](std::span<const LaneMarkType> list) {
     return std::find(list.begin(), list.end(), to) != list.end();
   };

@@ -232,7 +232,9 @@ class RealChangeRegions {
   static constexpr double kChangeMarginM = 1.0;
 
   explicit RealChangeRegions(const json& changes) {
-    const auto xy = [](const json& v) { return Eigen::Vector2d(v.at(0).get<double>(), v.at(1).get<double>()); };
+    const auto xy = [](const json& v) {
+      return Eigen::Vector2d(v.at(0).get<double>(), v.at(1).get<double>());
+    };
     for (const json& e : changes) {
       Polyline2 points;
       if (e.contains("polygon")) {

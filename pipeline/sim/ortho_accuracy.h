@@ -29,7 +29,7 @@ inline constexpr double kCornerRangeM = 25.0;
 
 struct FrameAccuracy {
   std::int64_t timestamp_ns = 0;
-  double corner_coverage = 0;    // valid / ground pixels farther than kCornerRangeM (1 when none)
+  double corner_coverage = 0;  // valid / ground pixels farther than kCornerRangeM (1 when none)
   std::size_t corner_ground_px = 0;
   double coverage = 0;           // valid (observed or filled) / pixels where the raster knows the ground
   double coverage_observed = 0;  // directly observed / pixels where the raster knows the ground

@@ -176,7 +176,8 @@ TEST(Annotations, RealValFileCounts) {
   int logs_with_world_insert = 0, logs_with_world_delete = 0;
   for (const AnnotatedLog& log : set.logs) {
     const auto has = [&](WorldChangeType t) {
-      return std::any_of(log.events.begin(), log.events.end(), [&](const ChangeEvent& e) { return e.world_type == t; });
+      return std::any_of(log.events.begin(), log.events.end(),
+                         [&](const ChangeEvent& e) { return e.world_type == t; });
     };
     logs_with_world_insert += has(WorldChangeType::insert_crosswalk);
     logs_with_world_delete += has(WorldChangeType::delete_crosswalk);

@@ -5,7 +5,6 @@
 
 #include "core/config.h"
 #include "core/error.h"
-
 #include "ortho/ego_mask.h"
 #include "ortho/hole_fill.h"
 #include "ortho/ortho_renderer.h"
@@ -128,8 +127,11 @@ TEST(OrthoLinearFill, FewerThanThreeSamplesOrACollinearSetFillNothing) {
 
 // ortho.max_range_m: crop (default: the crop's corner distance + margin), none, or metres.
 TEST(OrthoOptions, RangeRuleCropNoneOrMetres) {
-  const auto options = [](const std::string& yaml) { return OrthoOptions::from_config(Config::from_yaml(yaml, "t.yaml")); };
-  EXPECT_DOUBLE_EQ(options("bev: {half_extent_m: 20}").max_range_m, std::sqrt(2.0) * 20.0 + kCropRangeMarginM);
+  const auto options = [](const std::string& yaml) {
+    return OrthoOptions::from_config(Config::from_yaml(yaml, "t.yaml"));
+  };
+  EXPECT_DOUBLE_EQ(options("bev: {half_extent_m: 20}").max_range_m,
+                   std::sqrt(2.0) * 20.0 + kCropRangeMarginM);
   EXPECT_DOUBLE_EQ(options("bev: {half_extent_m: 30}\northo: {max_range_m: crop}").max_range_m,
                    std::sqrt(2.0) * 30.0 + kCropRangeMarginM);
   EXPECT_TRUE(std::isinf(options("ortho: {max_range_m: none}").max_range_m));

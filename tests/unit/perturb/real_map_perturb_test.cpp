@@ -240,9 +240,11 @@ TEST(RealMapPerturb, EveryMarkingEditHasOneClassUnderBothRules) {
     options.structure_change_allows_implicit = implicit;
     int implicit_structure = 0, implicit_colour = 0, edits = 0;
     for (const Frame& f : log.frames) {
-      const LocalMap base = LocalMap::build(log.map, f.ego, perturb_local_map_options(20.0, options), &log.index);
+      const LocalMap base =
+          LocalMap::build(log.map, f.ego, perturb_local_map_options(20.0, options), &log.index);
       for (std::uint64_t seed = 0; seed < 8; ++seed)
-        for (const ChangeType type : {ChangeType::ChangeLaneMarkingColor, ChangeType::ChangeLaneBoundaryDashSolid}) {
+        for (const ChangeType type :
+             {ChangeType::ChangeLaneMarkingColor, ChangeType::ChangeLaneBoundaryDashSolid}) {
           const Perturbation p = apply_change(type, base, options, seed);
           if (!p.ok) continue;
           ++edits;
