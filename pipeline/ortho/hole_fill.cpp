@@ -23,9 +23,11 @@ std::vector<PendingPixel> hole_pixels(const cv::Mat& valid, int max_px) {
   cv::Mat observed = valid == kValidObserved;
   cv::Mat closed;
   const cv::Mat kernel = cv::getStructuringElement(cv::MORPH_RECT, cv::Size(2 * max_px + 1, 2 * max_px + 1));
-  // Border value 0: the canvas edge counts as unobserved, so the closing never reaches past it.
-  cv::morphologyEx(observed, closed, cv::MORPH_CLOSE, kernel, cv::Point(-1, -1), 1, cv::BORDER_CONSTANT,
-                   cv::Scalar(0));
+  // OpenCV's default border for morphology is neutral (outside = 0 for the dilation, 255 for the
+  // erosion): the canvas edge is a crop, not the edge of what was observed, so a gap that reaches
+  // it (the sparse far rows at the crop's corners) is closed like any other, and the erosion does
+  // not eat k pixels in from the edge. Nothing beyond the canvas is ever written.
+  cv::morphologyEx(observed, closed, cv::MORPH_CLOSE, kernel);
   std::vector<PendingPixel> pending;
   for (int r = 0; r < valid.rows; ++r) {
     const auto* c = closed.ptr<std::uint8_t>(r);

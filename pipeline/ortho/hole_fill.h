@@ -6,7 +6,9 @@
 // Which pixels: the holes INSIDE the observed region, defined as the morphological closing of
 // the observed mask with a (2k+1)x(2k+1) square (k = max_px) minus the observed pixels. A closing
 // fills gaps narrower than about 2k pixels and does not grow the region's outer boundary, so
-// nothing outside the observed area is invented (those pixels stay 0 = never observed).
+// nothing outside the observed area is invented (those pixels stay 0 = never observed). The
+// canvas edge is a crop, not a boundary of the observation: gaps that reach it are closed too
+// (neutral morphology border).
 // Colour: grown inward from the hole's rim, one 8-neighbour ring per pass, each new pixel the
 // mean of its already known 8-neighbours (rounded), reading only the previous pass: the result is
 // independent of evaluation order and thread count. At most 2k+1 passes.

@@ -35,6 +35,21 @@ TEST(OrthoHoleFill, FillsAOnePixelGapInsideAndLeavesOutsideUnobserved) {
   }
 }
 
+// The canvas edge is a crop, not the edge of what was observed: a gap that reaches it is filled
+// up to the edge (the sparse far rows at the crop's corners), and the closing does not erode
+// k pixels in from the edge.
+TEST(OrthoHoleFill, GapsReachingTheCanvasEdgeAreFilledToTheEdge) {
+  cv::Mat rgb(30, 30, CV_8UC3, cv::Scalar(80, 90, 100));
+  cv::Mat valid(30, 30, CV_8U, cv::Scalar(kValidObserved));
+  rgb.col(15).setTo(cv::Scalar(0, 0, 0));
+  valid.col(15).setTo(cv::Scalar(kValidNever));  // a 1-px gap from the top edge to the bottom edge
+  EXPECT_EQ(fill_holes(rgb, valid, 2), 30u);
+  for (int r = 0; r < 30; ++r) {
+    EXPECT_EQ(valid.at<std::uint8_t>(r, 15), kValidFilled) << r;
+    EXPECT_EQ(rgb.at<cv::Vec3b>(r, 15), cv::Vec3b(80, 90, 100)) << r;
+  }
+}
+
 TEST(OrthoHoleFill, BlendsTheRimAndRespectsTheLimit) {
   cv::Mat rgb(30, 60, CV_8UC3, cv::Scalar(0, 0, 0));
   cv::Mat valid(30, 60, CV_8U, cv::Scalar(kValidNever));
