@@ -138,6 +138,14 @@ std::vector<FrameAccuracy> measure_ortho_accuracy(const fs::path& out_root, cons
     acc.corner_coverage = corner_ground ? static_cast<double>(corner_valid) / corner_ground : 1.0;
     acc.coverage_observed = ground_pixels ? static_cast<double>(observed_ground) / ground_pixels : 0.0;
     acc.psnr_db = psnr_over(sensor, truth, observed);
+    // The same within kCornerRangeM of the ego: comparable between casting ranges (a longer range
+    // adds far, coarser observations to psnr_db's pixel set).
+    cv::Mat inner = observed.clone();
+    for (int row = 0; row < canvas.size_px(); ++row)
+      for (int col = 0; col < canvas.size_px(); ++col)
+        if ((canvas.pixel_centre_to_city(col, row) - ego).norm() > kCornerRangeM)
+          inner.at<std::uint8_t>(row, col) = 0;
+    acc.psnr_inner_db = psnr_over(sensor, truth, inner);
     const int size = canvas.size_px() / 2 * 2;
     cv::Mat window;
     cv::createHanningWindow(window, cv::Size(size, size), CV_32F);
@@ -159,7 +167,7 @@ json accuracy_to_json(const std::string& log_id, const std::vector<FrameAccuracy
                       const AccuracyOptions& options) {
   json out = {{"log_id", log_id}, {"warmup_frames", options.warmup_frames}, {"frames", json::array()}};
   auto mean_of = [&](bool only_after_warmup) {
-    double coverage = 0, coverage_observed = 0, psnr = 0, offset = 0;
+    double coverage = 0, coverage_observed = 0, psnr = 0, psnr_inner = 0, offset = 0;
     std::size_t corner_ground = 0;
     double corner_valid = 0;
     int n = 0;
@@ -170,6 +178,7 @@ json accuracy_to_json(const std::string& log_id, const std::vector<FrameAccuracy
       corner_valid += f.corner_coverage * static_cast<double>(f.corner_ground_px);
       coverage_observed += f.coverage_observed;
       psnr += f.psnr_db;
+      psnr_inner += f.psnr_inner_db;
       offset += f.offset_px;
       ++n;
     }
@@ -181,6 +190,7 @@ json accuracy_to_json(const std::string& log_id, const std::vector<FrameAccuracy
                 {"corner_coverage", corner_ground ? corner_valid / static_cast<double>(corner_ground) : 1.0},
                 {"corner_ground_px", corner_ground},
                 {"psnr_db", psnr / n},
+                {"psnr_within_25m_db", psnr_inner / n},
                 {"offset_px", offset / n}};
   };
   for (const auto& f : frames)
@@ -192,6 +202,7 @@ json accuracy_to_json(const std::string& log_id, const std::vector<FrameAccuracy
                              {"coverage_window", f.coverage_window},
                              {"filled", f.filled},
                              {"psnr_db", f.psnr_db},
+                             {"psnr_within_25m_db", f.psnr_inner_db},
                              {"offset_px", f.offset_px},
                              {"offset_x_px", f.offset_x_px},
                              {"offset_y_px", f.offset_y_px},

@@ -5,7 +5,8 @@
 //   coverage   share of the window's ground (pixels where the log's raster has a height) that
 //              is valid in the orthoimage (observed, or filled within the fill limit);
 //              coverage_observed counts directly observed pixels only
-//   psnr_db    PSNR over directly observed pixels (RGB, peak 255)
+//   psnr_db    PSNR over directly observed pixels (RGB, peak 255); psnr_within_25m_db the same
+//              within kCornerRangeM of the ego (comparable across casting ranges)
 //   offset_px  length of the sub-pixel shift that best aligns output and truth (phase
 //              correlation of the luminance, unobserved pixels set to the mean)
 //   corner_coverage  the coverage of the crop's ground farther than kCornerRangeM (25 m, the
@@ -36,6 +37,7 @@ struct FrameAccuracy {
   double coverage_window = 0;    // valid / all pixels of the window
   double filled = 0;             // hole-filled pixels / all pixels
   double psnr_db = 0;            // over observed pixels; 0 when none
+  double psnr_inner_db = 0;      // over observed pixels within kCornerRangeM of the ego
   double offset_px = 0;          // |(dx, dy)|
   double offset_x_px = 0, offset_y_px = 0;
   bool after_warmup = false;  // the ring buffer held 10 casts by this frame
