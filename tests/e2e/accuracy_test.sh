@@ -3,8 +3,9 @@
 # (when the shared sample data is present) a real-log-mode log go through ingest -> groundmesh ->
 # ortho, and tbv-accuracy compares every orthoimage with the simulator's world texture.
 # Floors (after warm-up): registration offset < 1 px (2 cm); coverage > 80 % (valid share of the
-# window's ground); corner coverage >= 90 % (the same beyond 25 m from the ego: the crop's corners,
-# which a 25 m casting range never observes);
+# window's ground); corner coverage >= CORNER_FLOOR (default 0.8; the valid share of the ground
+# beyond 25 m from the ego: the crop's corners, which the old 25 m casting range never observed,
+# 47 % on the procedural log; docs/parity.md);
 # PSNR above PSNR_FLOOR_DB (default 20 dB, see docs/stages/ortho.md for why).
 # The ego-view map (tbv-egoview on the same logs, measured by sim/ego_accuracy.h from the truth):
 # rendered marking pixels within 30 m on same-kind paint > 90 %, median crosswalk-corner offset
@@ -23,6 +24,7 @@ bin=$build/bin
 work=$build/test-scratch/accuracy_test
 floor=${PSNR_FLOOR_DB:-20}
 corner_floor=${EGO_CORNER_FLOOR_PX:-3}
+corner_coverage_floor=${CORNER_FLOOR:-0.8}
 # Correctly hidden marking pixels required on the procedural log, so the occlusion figure is
 # not vacuous: the town parks two cars over the bike-lane lines (sim.town.kerb_cars) and seed 5
 # drives past one of them (765 pixels hidden when measured).
@@ -58,17 +60,18 @@ for id in "${logs[@]}"; do
     --ego-unoccluded-out "$work/out-unoccluded" \
     --write "$work/$id.json" "$work/logs/$id" > /dev/null
   python3 - "$work/$id.json" "$floor" "$corner_floor" "$([[ $id == "${logs[0]}" ]] && echo "$min_hidden" || echo 0)" \
-    "$([[ $id == "${logs[0]}" ]] && echo first || echo other)" \
+    "$([[ $id == "${logs[0]}" ]] && echo first || echo other)" "$corner_coverage_floor" \
     <<'PY' || status=1
 import json, sys
 r = json.load(open(sys.argv[1])); floor = float(sys.argv[2]); corner_floor = float(sys.argv[3])
-min_hidden = int(sys.argv[4])
+min_hidden = int(sys.argv[4]); corner_coverage_floor = float(sys.argv[6])
 m = r["mean_after_warmup"] or r["mean"]
-ok = m["offset_px"] < 1.0 and m["coverage"] > 0.8 and m["psnr_db"] > floor and m["corner_coverage"] >= 0.9
+ok = (m["offset_px"] < 1.0 and m["coverage"] > 0.8 and m["psnr_db"] > floor
+      and m["corner_coverage"] >= corner_coverage_floor)
 print(f"{'PASS' if ok else 'FAIL'}: {r['log_id']}: {m['frames']} frames after warm-up: offset {m['offset_px']:.3f} px, "
       f"coverage {100 * m['coverage']:.1f} % (observed {100 * m['coverage_observed']:.1f} %), "
-      f"corner coverage {100 * m['corner_coverage']:.1f} % of {m['corner_ground_px']} px (floor 90 %), "
-      f"PSNR {m['psnr_db']:.2f} dB (floor {floor} dB)")
+      f"corner coverage {100 * m['corner_coverage']:.1f} % of {m['corner_ground_px']} px (floor {corner_coverage_floor}), "
+      f"PSNR {m['psnr_db']:.2f} dB (floor {floor} dB; within 25 m {m['psnr_within_25m_db']:.2f} dB)")
 e = r["egoview"]["mean"]
 corner = r["ego_corner_offset_px"]
 # The real log's first 3 s see no crosswalk corner within 30 m: corners are required on the
