@@ -6,7 +6,8 @@
 #   ortho      frames.json max_range_m null (no cut) and fill linear_triangulation; more filled
 #              pixels than the default; JPEG quantisation tables of quality 95 (default 90)
 #   rasterize  record summary window reference_truncated and entity_order file; map pixels differ
-#   perturb    bike-lane sidecars reference_overlay; colour and dash/solid sidecars carry the
+#   perturb    bike-lane sidecars reference_overlay (when the town has no bike lane already: then
+#              the style is left to the unit tests); colour and dash/solid sidecars carry the
 #              painted-only rule, and no dash/solid edit starts from an implicit boundary
 #   labels     rasterize/labels.json rule reference (egoview/labels.json visibility reference)
 #   egoview    the change gate ran without the depth test (unoccluded == in_image)
@@ -74,9 +75,16 @@ def sidecars(variant, change):
     return [load(p) for p in glob.glob(out(variant, "perturb", f"*.{change}.json"))]
 bike = [s for s in sidecars("reference", "add_bike_lane") if s["status"] == "ok"]
 bike_d = [s for s in sidecars("default", "add_bike_lane") if s["status"] == "ok"]
-check(f"perturb: bike lanes split_lane by default, reference_overlay for the reference ({len(bike_d)} / {len(bike)})",
-      bike and bike_d and all(s["parameters"]["style"] == "reference_overlay" for s in bike)
-      and all(s["parameters"]["style"] == "split_lane" for s in bike_d))
+if bike or bike_d:
+    check(f"perturb: bike lanes split_lane by default, reference_overlay for the reference ({len(bike_d)} / {len(bike)})",
+          all(s["parameters"]["style"] == "reference_overlay" for s in bike)
+          and all(s["parameters"]["style"] == "split_lane" for s in bike_d))
+else:
+    # The procedural town paints bike lanes, so the change is impossible on every frame here; the
+    # style itself is covered by Road.ReferenceOverlayBikeLaneKeepsTheLane and PerturbOptions.*.
+    reasons = {s["reason"] for v in ("default", "reference") for s in sidecars(v, "add_bike_lane")}
+    check(f"perturb: add_bike_lane impossible on every frame of this town ({reasons}); style checked by unit tests",
+          reasons == {"a BIKE lane already exists"})
 retyped = [s for c in ("change_lane_marking_color", "change_lane_boundary_dash_solid")
            for s in sidecars("reference", c) if s["status"] == "ok"]
 check(f"perturb: {len(retyped)} colour / dash-solid edits under the painted-only rule",
