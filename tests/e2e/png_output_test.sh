@@ -49,7 +49,7 @@ assert thumbs, "the report drew no frame"
 r = json.load(open(accuracy))
 m = r["mean_after_warmup"] or r["mean"]
 assert "bev" in r["views"], r["views"]
-assert m["frames"] == len(pngs), (m["frames"], len(pngs))
+assert r["mean"]["frames"] == len(pngs), (r["mean"]["frames"], len(pngs))  # every PNG frame measured
 assert m["offset_px"] < 1.0 and m["psnr_db"] > 20.0, m
 print(f"PASS: png orthoimages: {len(pngs)} frames, {len(members)} shard members .sensor.png, "
       f"{len(thumbs)} report rows, accuracy offset {m['offset_px']:.3f} px, PSNR {m['psnr_db']:.2f} dB")
