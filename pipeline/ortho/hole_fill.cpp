@@ -104,7 +104,12 @@ std::size_t fill_linear_triangulation(cv::Mat& rgb, cv::Mat& valid) {
             "fill_linear_triangulation", "need CV_8UC3 colour and CV_8U mask of one size");
   const std::vector<cv::Point2f> points = rim_points(valid);
   if (points.size() < 3) return 0;
-  cv::Subdiv2D subdiv(cv::Rect(0, 0, rgb.cols, rgb.rows));
+  // Subdiv2D starts from a triangle of three virtual vertices about 3x its rectangle away; a thin
+  // hull triangle whose circumcircle reaches past them is never made, and its pixels would stay
+  // unfilled. A rectangle 65x the canvas puts them ~200 canvas sizes away (still exact enough in
+  // Subdiv2D's float vertices and double predicates).
+  const int pad = 32 * std::max(rgb.cols, rgb.rows);
+  cv::Subdiv2D subdiv(cv::Rect(-pad, -pad, rgb.cols + 2 * pad, rgb.rows + 2 * pad));
   subdiv.insert(points);
   std::vector<cv::Vec6f> triangles;
   subdiv.getTriangleList(triangles);  // only triangles between real points (inside the rect)

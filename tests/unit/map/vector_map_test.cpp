@@ -163,10 +163,10 @@ TEST(VectorMapReal, FileOrderKeepsTheKeysOrderAndIdOrderSorts) {
   const fs::path file = map_archive(data / "av2_sensor" / testing::kSampleLogId);
   const VectorMap by_id = VectorMap::load_file(file);
   const VectorMap by_file = VectorMap::load_file(file, EntityOrder::file);
+  const nlohmann::ordered_json ordered = nlohmann::ordered_json::parse(read_file(file));
   const auto keys = [&](const char* collection) {
     std::vector<std::int64_t> ids;
-    for (const auto& [key, value] : nlohmann::ordered_json::parse(read_file(file)).at(collection).items())
-      ids.push_back(std::stoll(key));
+    for (const auto& [key, value] : ordered.at(collection).items()) ids.push_back(std::stoll(key));
     return ids;
   };
   const auto ids = [](const auto& entities) {
