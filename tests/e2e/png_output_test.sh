@@ -2,7 +2,7 @@
 # ortho.output_format: png end to end: a short procedural log goes through `make corpus` with PNG
 # orthoimages, then tbv-report and tbv-accuracy read them. Every reader finds the orthoimage
 # through the stage's record (core/stage_outputs.h), so nothing may open a <ts>.sensor.jpg.
-# Checks: ortho wrote <ts>.sensor.png only; the shards carry <key>.sensor.png members whose bytes
+# Checks: ortho wrote <ts>.sensor.png only; the BEV samples carry <key>.sensor.png members whose bytes
 # are the stage's files; verify_corpus.py passes; the report draws the BEV rows; tbv-accuracy
 # measures the PNG frames (offset < 1 px and PSNR above the floor, as accuracy_test.sh).
 #   png_output_test.sh BUILD_DIR
@@ -35,7 +35,7 @@ members = {}
 for shard in glob.glob(os.path.join(out, "shards", "*.tar")):
     with tarfile.open(shard) as tar:
         for m in tar.getmembers():
-            if ".sensor." in m.name:
+            if "__bev.sensor." in m.name:  # the ego-view sample's .sensor.jpg is the camera JPEG
                 members[m.name] = tar.extractfile(m).read()
 assert members and all(n.endswith(".sensor.png") for n in members), sorted(members)[:3]
 for name, data in members.items():
