@@ -257,14 +257,17 @@ TEST(RealMapPerturb, EveryMarkingEditHasOneClassUnderBothRules) {
             EXPECT_TRUE(implicit) << "the reference's rule takes painted markings only";
           } else {
             ++implicit_colour;
-            if (implicit)
+            if (implicit) {
               EXPECT_TRUE(to != LaneMarkType::SolidWhite && to != LaneMarkType::DashedWhite) << to_string(to);
+            }
           }
         }
     }
     EXPECT_GT(edits, 0);
     // The sample map's implicit boundaries are common enough that both classes meet them.
-    if (implicit) EXPECT_GT(implicit_structure, 0);
+    if (implicit) {
+      EXPECT_GT(implicit_structure, 0);
+    }
     EXPECT_GT(implicit_colour, 0);
     std::cout << (implicit ? "paper" : "reference") << " rule: " << edits << " edits, " << implicit_structure
               << " dash/solid and " << implicit_colour << " colour edits of implicit boundaries\n";
