@@ -152,3 +152,11 @@ endif()
 # re-implementation of the reference's globbing and name parsing (tests/e2e/reference_layout_check.py).
 add_test(NAME export_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/export_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(export_test PROPERTIES LABELS e2e TIMEOUT 2400 RUN_SERIAL TRUE)
+
+# ortho.output_format: png through make corpus, tbv-report and tbv-accuracy.
+add_test(NAME png_output_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/png_output_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(png_output_test PROPERTIES LABELS e2e TIMEOUT 1200 RUN_SERIAL TRUE)
+
+# configs/reference.yaml: every reference-parity switch takes effect (docs/parity.md).
+add_test(NAME reference_config_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/reference_config_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(reference_config_test PROPERTIES LABELS e2e TIMEOUT 1200 RUN_SERIAL TRUE)

@@ -22,9 +22,9 @@
 #include "core/hash.h"
 #include "core/log_id.h"
 #include "core/logging.h"
+#include "core/stage_outputs.h"
 #include "core/stage_runner.h"
 #include "core/version.h"
-#include "corpus/stage_outputs.h"
 #include "formats/image_io.h"
 #include "log/ingest_shard.h"
 #include "map/change_type.h"
@@ -87,7 +87,7 @@ void plan_bev_frame(const fs::path& log_out, const std::string& log_id, std::int
                     bool eval_split, std::vector<ExportFile>& files) {
   const std::string ts = std::to_string(timestamp);
   const fs::path bev = fs::path("rendered") / kBevFolder;
-  const fs::path sensor = find_stage_image(log_out / "ortho", ts + ".sensor");
+  const fs::path sensor = stage_frame_file(log_out / "ortho", timestamp, "sensor");
   files.push_back({sensor,
                    bev / fmt::format("{}_{}_rgb_interpTruelinear_projmethodray_tracing.jpg", log_id, ts),
                    sensor.extension() != ".jpg"});

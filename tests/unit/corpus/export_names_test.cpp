@@ -5,7 +5,6 @@
 #include "core/error.h"
 #include "core/files.h"
 #include "corpus/corpus_export.h"
-#include "corpus/stage_outputs.h"
 #include "test_support.h"
 
 namespace tbv {
@@ -26,20 +25,6 @@ TEST(ReferenceNames, IdsAndTimestampsTheParsingWouldMangleAreRefused) {
   EXPECT_EQ(
       reference_name_problem("abc", 1'600'000'000'000'000'000),
       "timestamp 1600000000000000000 does not start with 315, which the reference's name parsing needs");
-}
-
-TEST(StageImage, FindsJpegOrPngAndNamesBothWhenNeitherExists) {
-  testing::ScratchDir dir;
-  write_file_atomic(dir / "1.sensor.png", "x");
-  EXPECT_EQ(find_stage_image(dir.path(), "1.sensor"), dir / "1.sensor.png");
-  write_file_atomic(dir / "1.sensor.jpg", "x");
-  EXPECT_EQ(find_stage_image(dir.path(), "1.sensor"), dir / "1.sensor.jpg");
-  try {
-    find_stage_image(dir.path(), "2.sensor");
-    FAIL() << "no error";
-  } catch (const Error& e) {
-    EXPECT_EQ(std::string(e.what()), (dir / "2.sensor.{jpg,png}").string() + ": missing stage output");
-  }
 }
 
 }  // namespace
