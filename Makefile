@@ -1,9 +1,9 @@
 # tbvgen — the two commands:
 #   make demo    install what is missing, build, simulate a procedural-town log, regenerate its corpus
 #   make test    install what is missing, build, run every test
-# Other targets: build, asan (tests under ASan+UBSan), fuzz, bench, bench-corpus (the corpus
-# cost on two fixed logs, docs/performance.md), format, tidy, clean, and corpus (see "Corpus
-# regeneration" below and docs/architecture.md).
+# Other targets: build, asan (tests under ASan+UBSan), fuzz, fuzz-campaign (10 M runs per fuzz
+# target), bench, bench-corpus (the corpus cost on two fixed logs, docs/performance.md), format,
+# tidy, clean, and corpus (see "Corpus regeneration" below and docs/architecture.md).
 
 SHELL := /bin/bash
 BUILD ?= build
@@ -13,7 +13,7 @@ BIN := $(BUILD)/bin
 
 DEMO_OUT ?= demo-out
 
-.PHONY: all deps build test asan fuzz bench bench-corpus demo format tidy clean help
+.PHONY: all deps build test asan fuzz fuzz-campaign bench bench-corpus demo format tidy clean help
 .DEFAULT_GOAL := help
 
 help:
@@ -45,9 +45,15 @@ fuzz: deps
 	cmake --preset fuzz > /dev/null
 	cmake --build build-fuzz -j$(JOBS)
 	@for f in build-fuzz/bin/fuzz_*; do \
-	  name=$${f##*/fuzz_}; echo "== $$name (60 s)"; \
-	  $$f -max_total_time=$${FUZZ_SECONDS:-60} -print_final_stats=1 tests/fuzz/corpus/$$name || exit 1; \
+	  name=$${f##*/fuzz_}; echo "== $$name ($${FUZZ_SECONDS:-60} s)"; mkdir -p build-fuzz/work/$$name; \
+	  $$f -max_total_time=$${FUZZ_SECONDS:-60} -print_final_stats=1 build-fuzz/work/$$name tests/fuzz/corpus/$$name || exit 1; \
 	done
+
+# FUZZ_RUNS executions per target (default 10 M), the figures docs/reliability.md records.
+fuzz-campaign: deps
+	cmake --preset fuzz > /dev/null
+	cmake --build build-fuzz -j$(JOBS)
+	scripts/fuzz-campaign.sh
 
 demo: build
 	@BUILD=$(BUILD) scripts/demo.sh $(DEMO_OUT)

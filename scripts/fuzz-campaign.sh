@@ -1,0 +1,70 @@
+#!/usr/bin/env bash
+# A fuzzing campaign: every libFuzzer target in build-fuzz/bin runs a fixed number of executions
+# (FUZZ_RUNS, default 10,000,000) from its committed seeds, JOBS targets at a time, and the
+# figures docs/reliability.md records are printed as a Markdown table and written to
+# build-fuzz/campaign/results.json: executions (libFuzzer's stat::number_of_executed_units),
+# wall and CPU seconds (/usr/bin/time), peak RSS, corpus size, and crashes.
+# New inputs go to build-fuzz/campaign/<target>/corpus, never into tests/fuzz/corpus; a crash
+# file is kept in build-fuzz/campaign/<target>/ and the target's status is "crash" (exit 1).
+# To replay a crash in `make test`, copy it into tests/fuzz/corpus/<target>/ (fuzz_replay.<target>).
+#   scripts/fuzz-campaign.sh [TARGET ...]     (default: every build-fuzz/bin/fuzz_*)
+set -euo pipefail
+repo=$(cd "$(dirname "$0")/.." && pwd)
+cd "$repo"
+runs=${FUZZ_RUNS:-10000000}
+jobs=${JOBS:-2}
+out=build-fuzz/campaign
+mkdir -p "$out"
+if [[ $# -gt 0 ]]; then targets=("$@"); else
+  targets=(); for f in build-fuzz/bin/fuzz_*; do targets+=("${f##*/fuzz_}"); done
+fi
+[[ ${#targets[@]} -gt 0 && -x build-fuzz/bin/fuzz_${targets[0]} ]] ||
+  { echo "fuzz-campaign: no fuzz targets in build-fuzz/bin (make fuzz builds them)" >&2; exit 2; }
+
+run_target() {  # target -> build-fuzz/campaign/<target>/{log.txt,time.txt,status}
+  local name=$1 dir=$out/$1
+  rm -rf "$dir"; mkdir -p "$dir/corpus"
+  local status=ok
+  /usr/bin/time -v -o "$dir/time.txt" "build-fuzz/bin/fuzz_$name" -runs="$runs" -print_final_stats=1 \
+    -artifact_prefix="$dir/" "$dir/corpus" "tests/fuzz/corpus/$name" > "$dir/log.txt" 2>&1 || status=crash
+  echo "$status" > "$dir/status"
+  echo "[fuzz-campaign] $name: $status ($(grep -o 'number_of_executed_units: [0-9]*' "$dir/log.txt" | tail -n1))"
+}
+export -f run_target
+export out runs
+echo "[fuzz-campaign] ${#targets[@]} targets, $runs executions each, $jobs at a time"
+printf '%s\n' "${targets[@]}" | xargs -P "$jobs" -I{} bash -c 'run_target {}'
+
+python3 - "$out" "$runs" "${targets[@]}" <<'PY'
+import json, os, re, sys
+out, runs, targets = sys.argv[1], int(sys.argv[2]), sys.argv[3:]
+def field(text, pattern, cast=float):
+    m = re.findall(pattern, text)
+    return cast(m[-1]) if m else None
+def seconds(clock):  # h:mm:ss or m:ss.ss
+    parts = [float(p) for p in clock.split(":")]
+    return sum(p * 60 ** i for i, p in enumerate(reversed(parts)))
+rows, failed = [], 0
+for name in targets:
+    d = os.path.join(out, name)
+    log, timing = open(os.path.join(d, "log.txt")).read(), open(os.path.join(d, "time.txt")).read()
+    status = open(os.path.join(d, "status")).read().strip()
+    execs = field(log, r"stat::number_of_executed_units: (\d+)", int)
+    wall = seconds(re.search(r"Elapsed \(wall clock\) time \(h:mm:ss or m:ss\): (\S+)", timing).group(1))
+    cpu = field(timing, r"User time \(seconds\): ([\d.]+)") + field(timing, r"System time \(seconds\): ([\d.]+)")
+    rss_mb = field(timing, r"Maximum resident set size \(kbytes\): (\d+)", int) / 1024
+    corpus = len(os.listdir(os.path.join(d, "corpus")))
+    crashes = [f for f in os.listdir(d) if f.startswith(("crash-", "leak-", "timeout-", "oom-"))]
+    failed += status != "ok" or bool(crashes) or (execs or 0) < runs
+    rows.append({"target": name, "status": status, "executions": execs, "wall_s": wall, "cpu_s": cpu,
+                 "executions_per_cpu_s": execs / cpu if execs and cpu else None, "peak_rss_mb": rss_mb,
+                 "new_corpus_inputs": corpus, "crash_files": crashes})
+json.dump({"runs_per_target": runs, "targets": rows}, open(os.path.join(out, "results.json"), "w"), indent=2)
+print("| target | executions | wall | CPU | exec/CPU-s | peak RSS | new inputs | crashes |")
+print("|---|---|---|---|---|---|---|---|")
+for r in rows:
+    print(f"| `{r['target']}` | {r['executions'] or 0:,} | {r['wall_s']:.0f} s | {r['cpu_s']:.0f} s | "
+          f"{(r['executions_per_cpu_s'] or 0):,.0f} | {r['peak_rss_mb']:.0f} MB | {r['new_corpus_inputs']} | "
+          f"{len(r['crash_files'])}{' (' + r['status'] + ')' if r['status'] != 'ok' else ''} |")
+sys.exit(1 if failed else 0)
+PY
