@@ -68,6 +68,11 @@ groundmesh:
   # pose of each image cast with them) that the mesh covers (TbV: 25 m, but ego-aligned). Must
   # be >= bev.half_extent_m so the BEV crop is always covered.
   frame_neighbourhood_m: 25.0
+  # Where the raster's known ground ends: extend (a mesh corner whose bilinear height is unknown
+  # takes the mean of the known raster cells within cell_m + half a raster cell, so every cell
+  # overlapping known ground is meshed and can be observed) or drop (the reference: cells with
+  # an unknown corner are left out, losing up to one cell of known ground along every edge).
+  edge: extend
   # Draco position quantisation bits over the mesh's bounding box, 1..30; 0 = the fewest bits
   # whose worst vertex quantisation error (sqrt(3) half steps) is <= max_error_m / 2 for this
   # mesh's extent (15 bits up to a 94 m box, 16 up to 189 m, 19 up to 1.5 km). Either way the

@@ -6,6 +6,9 @@
 # nearest-hit, the ego-aligned mesh, the 2001st row and column left black.
 base: default.yaml
 
+groundmesh:
+  edge: drop                     # cells with an unknown (NaN) corner height are left out
+
 ortho:
   max_range_m: none              # no casting range cut: the ground mesh bounds the rays
   fill: linear_triangulation     # linear over the Delaunay triangulation, inside the hull

@@ -4,6 +4,7 @@
 #include <cmath>
 #include <limits>
 #include <map>
+#include <utility>
 
 #include "core/error.h"
 #include "core/files.h"
@@ -13,6 +14,7 @@ namespace tbv {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
+constexpr double kInfinity = std::numeric_limits<double>::infinity();
 // Lattice indices stay within int32 so that a cell key packs into 64 bits.
 constexpr double kMaxLatticeIndex = 1 << 30;
 
@@ -55,26 +57,90 @@ CoveredRows covered_rows(const std::vector<Eigen::Vector2d>& centres, double hal
   return rows;
 }
 
-double lattice_height(const GroundRaster& raster, std::int64_t i, std::int64_t j, double cell_m) {
-  return raster.height_bilinear(static_cast<double>(i) * cell_m, static_cast<double>(j) * cell_m);
+/// MeshEdge::extend's height at an unknown corner (x, y): the mean of the known raster cells
+/// whose centres are closer than radius_m to it (l-inf, city metres), NaN when there are none. Cells
+/// are visited in row-major order, so the sum is the same on every run.
+double mean_of_known_cells_near(const GroundRaster& raster, double x, double y, double radius_m) {
+  const Sim2& to_raster = raster.city_to_raster();
+  double u_low = kInfinity, u_high = -kInfinity, v_low = kInfinity, v_high = -kInfinity;
+  for (const double dx : {-radius_m, radius_m})
+    for (const double dy : {-radius_m, radius_m}) {
+      const Eigen::Vector2d uv = to_raster.apply(Eigen::Vector2d(x + dx, y + dy));
+      u_low = std::min(u_low, uv.x()), u_high = std::max(u_high, uv.x());
+      v_low = std::min(v_low, uv.y()), v_high = std::max(v_high, uv.y());
+    }
+  // Cell (row, col) has its centre at raster (col + 0.5, row + 0.5).
+  const auto first = [](double low, std::size_t size) {
+    return static_cast<std::int64_t>(std::clamp(std::floor(low - 0.5), 0.0, static_cast<double>(size)));
+  };
+  const auto last = [](double high, std::size_t size) {
+    return static_cast<std::int64_t>(std::clamp(std::ceil(high - 0.5), -1.0, static_cast<double>(size) - 1));
+  };
+  double sum = 0;
+  std::size_t known = 0;
+  for (std::int64_t row = first(v_low, raster.rows()); row <= last(v_high, raster.rows()); ++row)
+    for (std::int64_t col = first(u_low, raster.cols()); col <= last(u_high, raster.cols()); ++col) {
+      const float h = raster.cell(row, col);
+      if (!std::isfinite(h)) continue;
+      const Eigen::Vector2d centre = to_raster.apply_inverse(Eigen::Vector2d(col + 0.5, row + 0.5));
+      if (std::max(std::abs(centre.x() - x), std::abs(centre.y() - y)) >= radius_m) continue;
+      sum += h;
+      ++known;
+    }
+  return known ? sum / static_cast<double>(known) : kNaN;
 }
+
+/// Height of lattice point (i, j) and whether it came from the edge rule.
+struct LatticeHeight {
+  double z = kNaN;
+  bool extended = false;
+};
+
+class LatticeHeights {
+ public:
+  LatticeHeights(const GroundRaster& raster, double cell_m, MeshEdge edge)
+      : raster_(raster),
+        cell_m_(cell_m),
+        edge_(edge),
+        // A raster cell overlapping a mesh cell has its centre within cell_m + half a raster
+        // cell of each of the mesh cell's corners. Cells that only touch along an edge do not
+        // overlap: the micrometre keeps that verdict independent of rounding.
+        reach_m_(cell_m + 0.5 / raster.city_to_raster().scale() - 1e-6) {}
+
+  LatticeHeight at(std::int64_t i, std::int64_t j) const {
+    const double x = static_cast<double>(i) * cell_m_, y = static_cast<double>(j) * cell_m_;
+    const double z = raster_.height_bilinear(x, y);
+    if (std::isfinite(z) || edge_ == MeshEdge::drop) return {z, false};
+    const double extended = mean_of_known_cells_near(raster_, x, y, reach_m_);
+    return {extended, std::isfinite(extended)};
+  }
+
+ private:
+  const GroundRaster& raster_;
+  double cell_m_;
+  MeshEdge edge_;
+  double reach_m_;
+};
 
 /// Row j -> the i of every covered cell of row j whose four corner heights are known.
 using KeptCells = std::map<std::int64_t, std::vector<std::int64_t>>;
 
-KeptCells kept_cells(const GroundRaster& raster, const CoveredRows& rows, double cell_m,
-                     GroundMeshStats& stats) {
+KeptCells kept_cells(const LatticeHeights& heights, const CoveredRows& rows, GroundMeshStats& stats) {
   KeptCells kept;
   for (const auto& [j, spans] : rows) {
     std::vector<std::int64_t>& row = kept[j];
     for (const CellSpan& span : spans) {
       for (std::int64_t i = span.first; i <= span.last; ++i) {
         ++stats.cells_covered;
-        const bool known = std::isfinite(lattice_height(raster, i, j, cell_m)) &&
-                           std::isfinite(lattice_height(raster, i + 1, j, cell_m)) &&
-                           std::isfinite(lattice_height(raster, i, j + 1, cell_m)) &&
-                           std::isfinite(lattice_height(raster, i + 1, j + 1, cell_m));
-        if (known) row.push_back(i);
+        bool known = true, extended = false;
+        for (const auto& [di, dj] : {std::pair{0, 0}, {1, 0}, {0, 1}, {1, 1}}) {
+          const LatticeHeight corner = heights.at(i + di, j + dj);
+          known = known && std::isfinite(corner.z);
+          extended = extended || corner.extended;
+        }
+        if (!known) continue;
+        row.push_back(i);
+        stats.cells_extended += extended;
       }
     }
     stats.cells_kept += row.size();
@@ -176,16 +242,27 @@ int which_cell_triangle(const std::array<int, 3>& corners) {
 
 }  // namespace
 
+std::string to_string(MeshEdge edge) {
+  return edge == MeshEdge::drop ? "drop" : "extend";
+}
+
+MeshEdge parse_mesh_edge(const std::string& text, const std::string& where) {
+  if (text == "drop") return MeshEdge::drop;
+  if (text == "extend") return MeshEdge::extend;
+  fail(where, "groundmesh.edge must be drop or extend, got '{}'", text);
+}
+
 TriangleMesh build_ground_mesh(const GroundRaster& raster, const std::vector<Eigen::Vector2d>& centres,
-                               double half_extent_m, double cell_m, GroundMeshStats* stats) {
+                               double half_extent_m, double cell_m, GroundMeshStats* stats, MeshEdge edge) {
   TBV_CHECK(std::isfinite(cell_m) && cell_m > 0, "ground mesh", "cell size must be > 0 m, got {}", cell_m);
   TBV_CHECK(std::isfinite(half_extent_m) && half_extent_m > 0, "ground mesh",
             "neighbourhood half extent must be > 0 m, got {}", half_extent_m);
   GroundMeshStats counts;
-  const KeptCells kept = kept_cells(raster, covered_rows(centres, half_extent_m, cell_m), cell_m, counts);
+  const LatticeHeights heights(raster, cell_m, edge);
+  const KeptCells kept = kept_cells(heights, covered_rows(centres, half_extent_m, cell_m), counts);
   TriangleMesh mesh = mesh_from_cells(kept, [&](std::int64_t i, std::int64_t j) {
     return Eigen::Vector3d(static_cast<double>(i) * cell_m, static_cast<double>(j) * cell_m,
-                           lattice_height(raster, i, j, cell_m));
+                           heights.at(i, j).z);
   });
   if (stats) *stats = counts;
   return mesh;

@@ -11,7 +11,9 @@
 // cell centres; unknown if any of the four cells is). The reference used the nearest-lower 0.3 m
 // cell, whose value belongs to the cell centre 0.15 m away in x and y, so its mesh is shifted
 // and stair-stepped; bilinear sampling is continuous and unbiased on slopes.
-// A cell with an unknown (NaN) corner is dropped, never turned into a spike.
+// Where the raster's known ground ends (MeshEdge): a corner whose bilinear height is unknown is
+// either left unknown, dropping its cells (the reference), or given the mean of the known raster
+// cells near it, so every cell that overlaps known ground is meshed (the default). Never a spike.
 //
 // Order (deterministic): vertices row-major over the lattice (j ascending, then i ascending),
 // only those used by a kept cell; cells in the same order, each as two triangles with the
@@ -31,9 +33,25 @@
 
 namespace tbv {
 
+/// What a mesh cell with an unknown bilinear corner height becomes (groundmesh.edge).
+enum class MeshEdge {
+  /// Dropped (the reference: a NaN corner's triangles are never hit). Along every edge of the
+  /// known ground up to one cell of it is then never meshed, so never observed.
+  drop,
+  /// The unknown corner takes the mean height of the known raster cells whose centres lie within
+  /// cell_m + half a raster cell of it (l-inf): exactly the cells that can overlap one of the
+  /// corner's mesh cells, so every mesh cell overlapping known ground has four heights and is
+  /// kept, and no cell is kept farther than that from known ground. Flat, bounded, no spikes.
+  extend,
+};
+std::string to_string(MeshEdge edge);
+/// "drop" | "extend"; tbv::Error(where, ...) otherwise.
+MeshEdge parse_mesh_edge(const std::string& text, const std::string& where);
+
 struct GroundMeshStats {
-  std::size_t cells_covered = 0;  // cells in the union of the neighbourhoods
-  std::size_t cells_kept = 0;     // cells with four known corner heights (2 triangles each)
+  std::size_t cells_covered = 0;   // cells in the union of the neighbourhoods
+  std::size_t cells_kept = 0;      // cells with four known corner heights (2 triangles each)
+  std::size_t cells_extended = 0;  // of those, cells with a corner height from MeshEdge::extend
   std::size_t cells_unknown() const { return cells_covered - cells_kept; }
 };
 
@@ -41,7 +59,8 @@ struct GroundMeshStats {
 /// half extent, a non-finite centre, or a neighbourhood too large for the lattice indices.
 /// No centres gives an empty mesh.
 TriangleMesh build_ground_mesh(const GroundRaster& raster, const std::vector<Eigen::Vector2d>& centres,
-                               double half_extent_m, double cell_m, GroundMeshStats* stats = nullptr);
+                               double half_extent_m, double cell_m, GroundMeshStats* stats = nullptr,
+                               MeshEdge edge = MeshEdge::drop);
 
 /// Puts a lattice ground mesh given in any order (e.g. decoded from edgebreaker Draco, which
 /// renumbers vertices and faces, rotates face corners and duplicates non-manifold vertices) back

@@ -46,6 +46,7 @@ nlohmann::json sidecar(const StageContext& context, const GroundMeshOptions& opt
           {"cell_m", options.cell_m},
           {"neighbourhood_half_extent_m", options.half_extent_m},
           {"height_interpolation", "bilinear"},
+          {"edge", to_string(options.edge)},
           {"order",
            "canonical after ortho::canonical_ground_mesh: vertices row-major over the lattice (y, then x "
            "ascending), cells likewise, per cell T1=(a,b,c), T2=(c,b,d); the raw Draco order is not kept"},
@@ -53,6 +54,7 @@ nlohmann::json sidecar(const StageContext& context, const GroundMeshOptions& opt
           {"cells",
            {{"covered", stats.cells_covered},
             {"kept", stats.cells_kept},
+            {"extended", stats.cells_extended},
             {"unknown_height", stats.cells_unknown()}}},
           {"vertices", mesh.vertices.size()},
           {"triangles", mesh.triangles.size()},
@@ -75,6 +77,7 @@ GroundMeshOptions GroundMeshOptions::from_config(const Config& config) {
   GroundMeshOptions options;
   options.cell_m = config.get<double>("groundmesh.cell_m");
   options.half_extent_m = config.get<double>("groundmesh.frame_neighbourhood_m");
+  options.edge = parse_mesh_edge(config.get<std::string>("groundmesh.edge"), config.origin());
   options.draco.position_bits = config.get<int>("groundmesh.draco_position_bits");
   options.draco.max_error_m = config.get<double>("groundmesh.max_error_m");
   options.draco.encoding_speed =
@@ -130,7 +133,7 @@ StageOutcome GroundMeshStage::run(const StageContext& context) {
     spdlog::warn("{}: no casts (no camera images): the mesh covers every posed sweep", context.log_id);
   GroundMeshStats stats;
   const TriangleMesh mesh =
-      build_ground_mesh(raster, centres.points, options.half_extent_m, options.cell_m, &stats);
+      build_ground_mesh(raster, centres.points, options.half_extent_m, options.cell_m, &stats, options.edge);
   TBV_CHECK(!mesh.empty(), context.log_id,
             "no ground height is known within {} m of the trajectory ({} cells)", options.half_extent_m,
             stats.cells_covered);

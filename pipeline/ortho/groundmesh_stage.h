@@ -14,6 +14,7 @@
 #include "core/stage_runner.h"
 #include "formats/draco_mesh.h"
 #include "log/ingest_shard.h"
+#include "ortho/ground_mesh.h"
 
 namespace tbv {
 
@@ -26,6 +27,7 @@ inline constexpr int kGroundMeshSchemaVersion = 1;
 struct GroundMeshOptions {
   double cell_m = 1.0;
   double half_extent_m = 25.0;  // groundmesh.frame_neighbourhood_m
+  MeshEdge edge = MeshEdge::extend;
   DracoOptions draco;
   static GroundMeshOptions from_config(const Config& config);
 };

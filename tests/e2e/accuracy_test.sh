@@ -2,29 +2,36 @@
 # Geometric accuracy of the BEV chain against simulated ground truth: a procedural-town log and
 # (when the shared sample data is present) a real-log-mode log go through ingest -> groundmesh ->
 # ortho, and tbv-accuracy compares every orthoimage with the simulator's world texture.
-# Floors (after warm-up): registration offset < 1 px (2 cm); coverage > 80 % (valid share of the
-# window's ground); corner coverage >= CORNER_FLOOR (default 0.8; the valid share of the ground
-# beyond 25 m from the ego: the crop's corners, which the old 25 m casting range never observed,
-# 47 % on the procedural log; docs/parity.md);
-# PSNR above PSNR_FLOOR_DB (default 20 dB, see docs/stages/ortho.md for why).
+# Floors: tight, so that a regression fails: each is the figure measured on these logs (listed
+# beside it; docs/stages/accuracy.md) less a small margin — registration offset +0.2 px, PSNR
+# -1.5 dB, coverage -2 points, ego on-paint -1.5 points, ego corner offset +0.5 px — and corner
+# coverage (the valid share of the crop's ground beyond 25 m from the ego, where the old 25 m
+# casting range and the dropped mesh edge left the corners unobserved) >= 0.9. A change that
+# moves a figure on purpose re-measures it and moves its floor in the FLOORS table below.
 # The ego-view map (tbv-egoview on the same logs, measured by sim/ego_accuracy.h from the truth):
-# rendered marking pixels within 30 m on same-kind paint > 90 %, median crosswalk-corner offset
-# < EGO_CORNER_FLOOR_PX (default 3 px), markings drawn over parked cars < 2 % of the occluded
-# marking pixels, with at least EGO_MIN_HIDDEN_PX correctly hidden ones on the procedural log.
+# rendered marking pixels within 30 m on same-kind paint, median crosswalk-corner offset,
+# markings drawn over parked cars < 2 % of the occluded marking pixels, with at least
+# EGO_MIN_HIDDEN_PX correctly hidden ones on the procedural log.
 # Then an ego-view-only run (ingest + egoview, no ortho stages) of a procedural log whose world
 # lost a crosswalk (the demo's --changes delete_crosswalk:1) must be measurable, with the stale
-# crosswalk's pixels left out of the on-paint figure (> 90 % again).
+# crosswalk's pixels left out of the on-paint figure.
 #   accuracy_test.sh BUILD_DIR          writes BUILD_DIR/test-scratch/accuracy_test/*.json
 #   ORTHO_SET=key=value (e.g. ortho.max_range_m=25, the old casting range) overrides one ortho key
-#   for a comparison run (docs/parity.md); the floors stay the same.
+#   for a comparison run (docs/parity.md); the floors stay the same, so such a run may FAIL while
+#   printing its figures.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/../.." && pwd)
 build=$(cd "${1:?usage: accuracy_test.sh BUILD_DIR}" && pwd)
 bin=$build/bin
 work=$build/test-scratch/accuracy_test
-floor=${PSNR_FLOOR_DB:-20}
-corner_floor=${EGO_CORNER_FLOOR_PX:-3}
-corner_coverage_floor=${CORNER_FLOOR:-0.8}
+# kind: offset_px < , psnr_db > , coverage > , corner_coverage >= , ego_on_paint > , ego_corner_px <
+# measured (tbv-accuracy, means after warm-up):
+#   procedural seed 5, 4 s:     0.056 px, 25.77 dB, 99.97 %, 98.8 %, 99.33 %, 0.96 px
+#   real-log mode 7fab2350, 3 s: 0.018 px, 29.05 dB, 86.4 %,  99.5 %, 99.99 %, (no corner in view)
+#   ego-only seed 1, 4 s:        on paint 98.35 %, corner 0.49 px
+FLOORS='{"procedural": [0.26, 24.25, 0.98, 0.9, 0.978, 1.5],
+         "real": [0.22, 27.5, 0.84, 0.9, 0.985, 1.5],
+         "ego_only": [null, null, null, null, 0.968, 1.0]}'
 # Correctly hidden marking pixels required on the procedural log, so the occlusion figure is
 # not vacuous: the town parks two cars over the bike-lane lines (sim.town.kerb_cars) and seed 5
 # drives past one of them (765 pixels hidden when measured).
@@ -59,31 +66,31 @@ for id in "${logs[@]}"; do
   "$bin/tbv-accuracy" --config configs/test.yaml --out "$work/out" --truth "$work/logs/$id.truth" \
     --ego-unoccluded-out "$work/out-unoccluded" \
     --write "$work/$id.json" "$work/logs/$id" > /dev/null
-  python3 - "$work/$id.json" "$floor" "$corner_floor" "$([[ $id == "${logs[0]}" ]] && echo "$min_hidden" || echo 0)" \
-    "$([[ $id == "${logs[0]}" ]] && echo first || echo other)" "$corner_coverage_floor" \
-    <<'PY' || status=1
+  python3 - "$work/$id.json" "$FLOORS" "$([[ $id == "${logs[0]}" ]] && echo procedural || echo real)" \
+    "$([[ $id == "${logs[0]}" ]] && echo "$min_hidden" || echo 0)" <<'PY' || status=1
 import json, sys
-r = json.load(open(sys.argv[1])); floor = float(sys.argv[2]); corner_floor = float(sys.argv[3])
-min_hidden = int(sys.argv[4]); corner_coverage_floor = float(sys.argv[6])
+r = json.load(open(sys.argv[1])); kind = sys.argv[3]; min_hidden = int(sys.argv[4])
+offset_max, psnr_min, coverage_min, corner_coverage_min, on_paint_min, corner_max = json.loads(sys.argv[2])[kind]
 m = r["mean_after_warmup"] or r["mean"]
-ok = (m["offset_px"] < 1.0 and m["coverage"] > 0.8 and m["psnr_db"] > floor
-      and m["corner_coverage"] >= corner_coverage_floor)
-print(f"{'PASS' if ok else 'FAIL'}: {r['log_id']}: {m['frames']} frames after warm-up: offset {m['offset_px']:.3f} px, "
-      f"coverage {100 * m['coverage']:.1f} % (observed {100 * m['coverage_observed']:.1f} %), "
-      f"corner coverage {100 * m['corner_coverage']:.1f} % of {m['corner_ground_px']} px (floor {corner_coverage_floor}), "
-      f"PSNR {m['psnr_db']:.2f} dB (floor {floor} dB; within 25 m {m['psnr_within_25m_db']:.2f} dB)")
+ok = (m["offset_px"] < offset_max and m["coverage"] > coverage_min and m["psnr_db"] > psnr_min
+      and m["corner_coverage"] >= corner_coverage_min)
+print(f"{'PASS' if ok else 'FAIL'}: {r['log_id']} ({kind}): {m['frames']} frames after warm-up: offset {m['offset_px']:.3f} px "
+      f"(floor {offset_max}), coverage {100 * m['coverage']:.2f} % (floor {100 * coverage_min:.0f}; observed "
+      f"{100 * m['coverage_observed']:.1f} %), corner coverage {100 * m['corner_coverage']:.1f} % of {m['corner_ground_px']} px "
+      f"(floor {100 * corner_coverage_min:.0f}), PSNR {m['psnr_db']:.2f} dB (floor {psnr_min}; within 25 m {m['psnr_within_25m_db']:.2f} dB)")
 e = r["egoview"]["mean"]
 corner = r["ego_corner_offset_px"]
 # The real log's first 3 s see no crosswalk corner within 30 m: corners are required on the
-# procedural log (the first) only.
-corner_ok = corner < corner_floor if corner is not None else not sys.argv[5] == "first"
-ego_ok = (r["ego_marking_on_paint"] > 0.9 and corner_ok
+# procedural log only.
+corner_ok = corner < corner_max if corner is not None else kind != "procedural"
+ego_ok = (r["ego_marking_on_paint"] > on_paint_min and corner_ok
           and e["occluded_marking_drawn"] < 0.02 and e["occluded_hidden_px"] >= min_hidden)
 print(f"{'PASS' if ego_ok else 'FAIL'}: {r['log_id']}: ego view, {e['frames']} frames: markings on paint "
-      f"{100 * r['ego_marking_on_paint']:.1f} % of {e['marking_px']} px (as painted {100 * e['marking_on_paint_as_painted']:.1f} %, "
-      f"footprint {100 * e['marking_on_paint_footprint']:.1f} %), crosswalk corners {e['corners_measured']}: median offset "
-      f"{corner if corner is None else f'{corner:.2f}'} px (floor {corner_floor}), occluded markings drawn "
-      f"{100 * e['occluded_marking_drawn']:.2f} % ({e['occluded_hidden_px']} px hidden, {e['occluded_marking_drawn_px']} drawn)")
+      f"{100 * r['ego_marking_on_paint']:.2f} % of {e['marking_px']} px (floor {100 * on_paint_min:.1f}; as painted "
+      f"{100 * e['marking_on_paint_as_painted']:.1f} %, footprint {100 * e['marking_on_paint_footprint']:.1f} %), crosswalk "
+      f"corners {e['corners_measured']}: median offset {corner if corner is None else f'{corner:.2f}'} px (floor {corner_max}), "
+      f"occluded markings drawn {100 * e['occluded_marking_drawn']:.2f} % ({e['occluded_hidden_px']} px hidden, "
+      f"{e['occluded_marking_drawn_px']} drawn)")
 sys.exit(0 if ok and ego_ok else 1)
 PY
 done
@@ -94,11 +101,14 @@ ego_id=$("$bin/tbv-simulate" --out "$work/logs-ego" --seed 1 --duration "${EGO_S
 "$bin/tbv-egoview" --config configs/test.yaml "${ego_world[@]}" --out "$work/out-ego" -q "$work/logs-ego/$ego_id"
 "$bin/tbv-accuracy" --config configs/test.yaml --out "$work/out-ego" --truth "$work/logs-ego/$ego_id.truth" \
   --write "$work/$ego_id.ego.json" "$work/logs-ego/$ego_id" > /dev/null
-python3 - "$work/$ego_id.ego.json" <<'PY' || status=1
+python3 - "$work/$ego_id.ego.json" "$FLOORS" <<'PY' || status=1
 import json, sys
 r = json.load(open(sys.argv[1]))
+on_paint_min, corner_max = json.loads(sys.argv[2])["ego_only"][4:]
 e = r["egoview"]["mean"]
-ok = (r["views"] == ["egoview"] and "mean" not in r and r["ego_marking_on_paint"] > 0.9
+corner = r["ego_corner_offset_px"]
+ok = (r["views"] == ["egoview"] and "mean" not in r and r["ego_marking_on_paint"] > on_paint_min
+      and corner is not None and corner < corner_max
       and e["marking_in_real_change_px"] > 0 and r["egoview"]["real_changes_left_out"] == 1)
 print(f"{'PASS' if ok else 'FAIL'}: {r['log_id']}: ego view only (views {r['views']}), {e['frames']} frames: markings on "
       f"paint {100 * r['ego_marking_on_paint']:.1f} % of {e['marking_px']} px, {e['marking_in_real_change_px']} px on "

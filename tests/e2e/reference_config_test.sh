@@ -3,6 +3,7 @@
 # ingest -> groundmesh -> ortho -> rasterize -> perturb -> egoview twice, with configs/test.yaml
 # (tbvgen's defaults) and with configs/reference.yaml, and every switch of docs/parity.md is
 # checked to have taken effect in what the stages wrote:
+#   groundmesh mesh.json edge drop (no extended cells) vs extend (cells past the raster edge kept)
 #   ortho      frames.json max_range_m null (no cut) and fill linear_triangulation; more filled
 #              pixels than the default; JPEG quantisation tables of quality 95 (default 90)
 #   rasterize  record summary window reference_truncated and entity_order file; map pixels differ
@@ -49,6 +50,13 @@ def jpeg_luma_q0(path):
         if marker == 0xDB: return data[i + 5]
         i += 2 + length
     raise ValueError(f"{path}: no DQT")
+
+md, mr = load(out("default", "groundmesh", "mesh.json")), load(out("reference", "groundmesh", "mesh.json"))
+check(f"groundmesh: default extends the mesh to the raster's edge ({md['cells']['extended']} cells extended)",
+      md["edge"] == "extend" and md["cells"]["extended"] > 0
+      and md["cells"]["kept"] == mr["cells"]["kept"] + md["cells"]["extended"])
+check("groundmesh: reference drops cells with an unknown corner",
+      mr["edge"] == "drop" and mr["cells"]["extended"] == 0)
 
 fd, fr = load(out("default", "ortho", "frames.json")), load(out("reference", "ortho", "frames.json"))
 check("ortho: default range rule crop (33.3 m), closing fill",

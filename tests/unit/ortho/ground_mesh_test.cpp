@@ -146,6 +146,49 @@ TEST(GroundMesh, CellsOutsideTheRasterAreDropped) {
   EXPECT_LT(stats.cells_kept, 400u);
 }
 
+TEST(GroundMesh, ExtendedEdgeMeshesEveryCellTouchingTheNanBlock) {
+  // The raster of NanBlockDropsExactlyTheCellsTouchingIt: with MeshEdge::extend the six unknown
+  // vertices take the mean of the known cells near them (all 7 m), so no cell is dropped.
+  GroundRaster flat = synthetic_raster(60, 0.5, -5.0, [](double, double) { return 7.0; });
+  std::vector<float> heights = flat.heights();
+  for (std::size_t r = 16; r <= 17; ++r)
+    for (std::size_t c = 20; c <= 23; ++c) heights[r * 60 + c] = std::numeric_limits<float>::quiet_NaN();
+  const GroundRaster raster(60, 60, heights, flat.city_to_raster());
+  GroundMeshStats stats;
+  const TriangleMesh mesh = build_ground_mesh(raster, {{10.0, 10.0}}, 10.0, 1.0, &stats, MeshEdge::extend);
+  EXPECT_EQ(stats.cells_kept, 400u);
+  EXPECT_EQ(stats.cells_extended, 12u);  // the twelve cells the drop rule loses
+  EXPECT_EQ(mesh.triangles.size(), 2u * 400u);
+  for (const Eigen::Vector3d& v : mesh.vertices) EXPECT_EQ(v.z(), 7.0);
+}
+
+TEST(GroundMesh, ExtendedEdgeCoversTheRasterToItsEdgeAndNoFurther) {
+  // The plane raster ends at x = 125 (0.3 m cells). Drop keeps only cells whose corners have
+  // bilinear heights (x <= 124.85); extend keeps every cell overlapping the raster, the last
+  // corner taking the mean of the known cells within 1 m + 0.15 m, and nothing beyond reach.
+  GroundMeshStats dropped, extended;
+  build_ground_mesh(plane_raster(), {{120.5, 0.5}}, 10.0, 1.0, &dropped, MeshEdge::drop);
+  const TriangleMesh mesh =
+      build_ground_mesh(plane_raster(), {{120.5, 0.5}}, 10.0, 1.0, &extended, MeshEdge::extend);
+  EXPECT_EQ(dropped.cells_kept, 21u * 14u);  // i = 110..123, j = -10..10
+  EXPECT_EQ(extended.cells_kept,
+            21u * 15u);  // i = 110..124: [124, 125] overlaps the raster; [125, 126] only touches it
+  EXPECT_EQ(extended.cells_extended, 21u);
+  const GroundMeshHeights lookup(mesh, 1.0);
+  for (int j = -10; j <= 10; ++j) {
+    EXPECT_NEAR(lookup.height_at(124.9, j + 0.5), plane(124.9, j + 0.5), 0.1)
+        << j;                                                        // flat beyond the last centre
+    EXPECT_TRUE(std::isnan(lookup.height_at(125.5, j + 0.5))) << j;  // past it: no mesh
+  }
+  for (const Eigen::Vector3d& v : mesh.vertices) {
+    EXPECT_LE(v.x(), 125.0);
+    if (v.x() < 125.0) EXPECT_NEAR(v.z(), plane(v.x(), v.y()), 1e-5);  // known corners stay bilinear
+  }
+  EXPECT_EQ(parse_mesh_edge("extend", "c"), MeshEdge::extend);
+  EXPECT_EQ(to_string(parse_mesh_edge("drop", "c")), "drop");
+  EXPECT_THROW(parse_mesh_edge("grow", "c"), Error);
+}
+
 TEST(GroundMesh, BadArgumentsAreErrors) {
   const GroundRaster raster = plane_raster();
   EXPECT_THROW(build_ground_mesh(raster, {{0, 0}}, 25.0, 0.0), Error);
