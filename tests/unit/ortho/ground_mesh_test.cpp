@@ -182,7 +182,9 @@ TEST(GroundMesh, ExtendedEdgeCoversTheRasterToItsEdgeAndNoFurther) {
   }
   for (const Eigen::Vector3d& v : mesh.vertices) {
     EXPECT_LE(v.x(), 125.0);
-    if (v.x() < 125.0) EXPECT_NEAR(v.z(), plane(v.x(), v.y()), 1e-5);  // known corners stay bilinear
+    if (v.x() < 125.0) {
+      EXPECT_NEAR(v.z(), plane(v.x(), v.y()), 1e-5);  // known corners stay bilinear
+    }
   }
   EXPECT_EQ(parse_mesh_edge("extend", "c"), MeshEdge::extend);
   EXPECT_EQ(to_string(parse_mesh_edge("drop", "c")), "drop");

@@ -2,6 +2,10 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
+#include <cmath>
+#include <limits>
+
 #include "core/files.h"
 #include "core/manifest.h"
 #include "log/ingest_stage.h"
@@ -59,11 +63,31 @@ TEST(GroundMeshStage, RealSampleLogEndToEnd) {
   const std::string id = testing::kSampleLogId;
   const GroundRaster raster = GroundRaster::load(map_dir / (id + "_ground_height_surface____PIT.npy"),
                                                  map_dir / (id + "___img_Sim2_city.json"));
+  // Known corners carry the bilinear height; the corners past the known ground's edge
+  // (groundmesh.edge: extend) a height within the raster's range, and only they are unknown.
+  std::size_t edge_vertices = 0;
   for (const Eigen::Vector3d& v : mesh.vertices) {
     const double x = std::round(v.x()), y = std::round(v.y());
     EXPECT_NEAR(v.x(), x, 0.005);
-    EXPECT_NEAR(v.z(), raster.height_bilinear(x, y), 0.005);
+    const double bilinear = raster.height_bilinear(x, y);
+    if (std::isnan(bilinear)) {
+      // The mean of the known cells within 1.15 m: between the lowest and highest of them.
+      ++edge_vertices;
+      double low = std::numeric_limits<double>::infinity(), high = -low;
+      for (double dx = -1.2; dx <= 1.2; dx += 0.05)
+        for (double dy = -1.2; dy <= 1.2; dy += 0.05) {
+          const double h = raster.height_at(x + dx, y + dy);
+          if (std::isfinite(h)) low = std::min(low, h), high = std::max(high, h);
+        }
+      EXPECT_GE(v.z(), low - 1e-3);
+      EXPECT_LE(v.z(), high + 1e-3);
+    } else {
+      EXPECT_NEAR(v.z(), bilinear, 0.005);
+    }
   }
+  EXPECT_EQ(json.at("edge"), "extend");
+  EXPECT_GT(json.at("cells").at("extended").get<std::size_t>(), 0u);
+  EXPECT_GT(edge_vertices, 0u);
   // Under the frame's ego: the mesh agrees with the raster's own lookup (0.3 m cells, float16
   // heights), and the ego origin sits ~0.32 m above the ground (av2-log-format.md §5.3).
   const QuatPose& ego = shard.frames[0].city_SE3_ego;
