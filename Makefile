@@ -1,7 +1,7 @@
 # tbvgen — the two commands:
 #   make demo    install what is missing, build, simulate a procedural-town log, regenerate its corpus
 #   make test    install what is missing, build, run every test
-# Other targets: build, asan (tests under ASan+UBSan), fuzz, fuzz-campaign (10 M runs per fuzz
+# Other targets: build, asan (unit tests under ASan+UBSan), fuzz, fuzz-campaign (10 M runs per fuzz
 # target), bench, bench-corpus (the corpus cost on two fixed logs, docs/performance.md), format,
 # tidy, clean, and corpus (see "Corpus regeneration" below and docs/architecture.md).
 
@@ -34,12 +34,7 @@ test: build
 asan: deps
 	cmake --preset asan > /dev/null
 	cmake --build build-asan -j$(JOBS)
-	ctest --preset asan -j$(CTEST_JOBS) -L unit $(if $(ASAN_EXCLUDE),-E "$(ASAN_EXCLUDE)")
-
-# Tests that simulate whole logs take over 8 min each in a Debug + ASan build on 2 cores; the
-# simulator's code is still covered under ASan by the sim geometry, texture and town tests.
-# `make asan ASAN_EXCLUDE=` runs them too.
-ASAN_EXCLUDE ?= ^SmallLog\.|^SimLog\.|^EgoViewE2E\.|^OrthoStageEndToEnd\.
+	ctest --preset asan -j$(CTEST_JOBS) -L unit
 
 fuzz: deps
 	cmake --preset fuzz > /dev/null

@@ -61,12 +61,6 @@ if(TARGET tbv_corpus AND TARGET tbv_corpus_export)
 endif()
 if(TARGET tbv_ortho)
   tbv_add_unit_tests(ortho LIBS tbv_ortho)
-  # OrthoStageEndToEnd runs the simulator and the stages.
-  foreach(exe tbv-simulate tbv-ingest tbv-groundmesh tbv-ortho)
-    if(TARGET ${exe})
-      add_dependencies(tbv_ortho_tests ${exe})
-    endif()
-  endforeach()
 endif()
 
 # Fuzz seed corpora are replayed as regression tests (every file, through the same entry point).

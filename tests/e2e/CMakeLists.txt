@@ -1,12 +1,13 @@
 # End-to-end tests: the real stage executables run on copies of the shared sample data made in
-# scratch folders (tests/e2e/*_e2e_test.cpp -> tbv_e2e_tests).
+# scratch folders, or on logs the simulator writes (tests/e2e/*_e2e_test.cpp -> tbv_e2e_tests,
+# label e2e; the unit label is left to tests that need no whole log).
 file(GLOB e2e_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_e2e_test.cpp)
 if(NOT e2e_sources)
   return()
 endif()
 add_executable(tbv_e2e_tests ${e2e_sources})
 set(e2e_libs tbv_test_support GTest::gtest_main tbv_core)
-foreach(lib tbv_log tbv_formats tbv_map tbv_geometry)
+foreach(lib tbv_sim tbv_ortho tbv_egoview tbv_perturb tbv_render tbv_imageio tbv_log tbv_formats tbv_map tbv_geometry)
   if(TARGET ${lib})
     list(APPEND e2e_libs ${lib})
   endif()
