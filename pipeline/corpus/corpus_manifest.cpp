@@ -130,6 +130,8 @@ ManifestResult merge_corpus_manifest(const std::vector<std::string>& input_ids, 
   std::set<std::string> listed;
   Counts frames_per_split, samples_per_split, examples_per_split, examples_per_variant;
   std::map<std::string, ViewTotals> views;
+  std::size_t bad_images_skipped = 0, logs_with_bad_images = 0;
+  Counts bad_images_per_stage;
   for (const auto& log_id : log_ids) {
     json record;
     try {
@@ -149,6 +151,14 @@ ManifestResult merge_corpus_manifest(const std::vector<std::string>& input_ids, 
     frames_per_split[split] += log.at("frames").get<std::size_t>();
     samples_per_split[split] += log.at("samples").get<std::size_t>();
     examples_per_split[split] += log.at("examples").get<std::size_t>();
+    if (const auto bad = log.find("bad_images"); bad != log.end() && bad->is_object()) {
+      const std::size_t skipped = bad->value("skipped", std::size_t{0});
+      bad_images_skipped += skipped;
+      logs_with_bad_images += skipped > 0 ? 1 : 0;
+      const json stages = bad->value("stages", json::object());
+      for (const auto& [stage, entry] : stages.items())
+        bad_images_per_stage[stage] += entry.value("images", std::size_t{0});
+    }
     for (const auto& [view, counts] : record.at("views").items()) {
       views[view].add_log(log_id, counts);
       add_counts(examples_per_variant, counts.at("examples_per_variant"));
@@ -187,7 +197,11 @@ ManifestResult merge_corpus_manifest(const std::vector<std::string>& input_ids, 
         {"frames_per_split", frames_per_split},
         {"samples_per_split", samples_per_split},
         {"examples_per_split", examples_per_split},
-        {"views", counts_per_view}}},
+        {"views", counts_per_view},
+        {"bad_images",
+         {{"skipped", bad_images_skipped},
+          {"logs", logs_with_bad_images},
+          {"per_stage", bad_images_per_stage}}}}},
       {"yields", yields},
   };
 
@@ -223,6 +237,9 @@ std::string corpus_summary(const ManifestResult& result) {
                           frames ? 100.0 * static_cast<double>(n) / static_cast<double>(frames) : 0.0);
     }
   }
+  if (const json& bad = counts["bad_images"]; bad["skipped"].get<std::size_t>() > 0)
+    text += fmt::format("  bad camera images left out (images.bad_image: skip): {} in {} log(s)\n",
+                        bad["skipped"].get<std::size_t>(), bad["logs"].get<std::size_t>());
   for (const auto& f : result.manifest["failed_logs"])
     text += fmt::format("  FAILED {}: {}\n", f["log_id"].get<std::string>(), f["error"].get<std::string>());
   return text;

@@ -102,6 +102,7 @@ struct LogSamples {
   std::map<std::string, ViewStats> views;  // "bev" / "egoview"
   json stage_records = json::object();
   std::vector<FileDigest> inputs;
+  json bad_images = json::object();  // the log entry's "bad_images" (bad_images_entry)
 };
 
 json pose_json(const QuatPose& p) {
@@ -242,17 +243,42 @@ void add_view_sample(LogSamples& result, const LogContext& log, const ShardFrame
   result.samples.push_back(std::move(sample));
 }
 
+}  // namespace
+
+json bad_images_entry(const std::vector<std::pair<std::string, json>>& stage_summaries) {
+  std::size_t skipped = 0;
+  json stages = json::object();
+  for (const auto& [stage, summary] : stage_summaries) {
+    if (!summary.is_object() || !summary.contains("images_bad")) continue;
+    const std::size_t images = summary.at("images_bad").get<std::size_t>();
+    json listed = json::array();
+    if (const auto it = summary.find("bad_images"); it != summary.end() && it->is_array())
+      for (const auto& image : *it) {
+        if (listed.size() == kBadImagesListedPerStage) break;
+        listed.push_back({{"path", image.value("path", "")}, {"error", image.value("error", "")}});
+      }
+    skipped += images;
+    stages[stage] = {{"images", images}, {"listed", std::move(listed)}};
+  }
+  return {{"skipped", skipped}, {"stages", std::move(stages)}};
+}
+
+namespace {
+
 /// Every sample of the log, in (timestamp, view) order; throws when the log cannot enter the
 /// corpus.
 LogSamples collect_log_samples(const LogContext& log, const ShardOptions& options) {
   LogSamples result;
+  std::vector<std::pair<std::string, json>> image_summaries;  // the stages that read camera images
   for (const auto& stage : options.required_stages()) {
     const fs::path dir = log.out_dir / stage;
-    require_ok_record(dir);
+    const StageRecord stage_record = require_ok_record(dir);
+    if (stage == "ortho" || stage == "egoview") image_summaries.emplace_back(stage, stage_record.summary);
     FileDigest digest = digest_file(record_path(dir), log.out_dir);
     result.stage_records[stage] = digest.sha256;
     result.inputs.push_back(std::move(digest));
   }
+  result.bad_images = bad_images_entry(image_summaries);
   const IngestShard shard = load_ingest_shard(log.out_dir / "ingest");
   const bool bev = includes_bev(options.viewpoint), ego = includes_egoview(options.viewpoint);
   const auto bev_labels = bev ? load_frame_labels(log.out_dir / "rasterize") : std::map<std::int64_t, json>{};
@@ -427,6 +453,7 @@ LogShardsResult write_log_shards(const StageContext& context, const ShardOptions
                     {"samples", samples.samples.size()},
                     {"examples", examples},
                     {"shards", names},
+                    {"bad_images", samples.bad_images},
                     {"stage_records", samples.stage_records}};
   log_entry.update(split.manifest_fields(options.splits));
   json record = {

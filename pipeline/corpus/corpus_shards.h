@@ -21,6 +21,7 @@
 #include <cstdint>
 #include <filesystem>
 #include <string>
+#include <utility>
 #include <vector>
 
 #include "core/config.h"
@@ -53,6 +54,16 @@ inline const std::vector<std::string>& shard_config_sections() {
 std::string shard_file_name(const std::string& log_id, std::size_t index);
 /// Whether `file_name` is one of this log's shards (exactly <log_id>-NNN.tar).
 bool is_shard_of_log(const std::string& file_name, const std::string& log_id);
+
+/// The log entry's "bad_images": what the stages that read camera images (ortho, egoview) left
+/// out under images.bad_image: skip, from their record summaries ("images_bad", "bad_images"):
+///   {"skipped": <sum over the stages>,
+///    "stages": {"ortho": {"images": N, "listed": [{"path", "error"}, ...]}, "egoview": {...}}}
+/// with at most kBadImagesListedPerStage images listed per stage (the stage record lists up to
+/// 50). An image two stages left out counts once in each. A stage whose summary has no
+/// "images_bad" is not listed.
+nlohmann::json bad_images_entry(const std::vector<std::pair<std::string, nlohmann::json>>& stage_summaries);
+inline constexpr std::size_t kBadImagesListedPerStage = 10;
 
 /// OUT/<log_id>/shard/shards.json
 std::filesystem::path log_shard_record_path(const std::filesystem::path& out_root, const std::string& log_id);

@@ -193,6 +193,43 @@ sys.exit(0 if ortho.get("images_bad", 0) > 0 and ego.get("images_bad") == len(sk
          and no_copy and ortho["bad_images"][0]["error"].startswith("corrupt JPEG data")
          and log["status"] == "ok" else 1)
 PY
+# The truncated front-camera images the test made (every one of the log), and which of them
+# each stage reads: ortho the images its casts use (its record lists them), egoview one per frame.
+truncated=$(ls "$work/data/camera_truncated/sensors/cameras/$front/" | grep -c '\.jpg$')
+check "... the shard record and the manifest count them per stage and for the corpus ($truncated truncated images made)" \
+  python3 - "$work/out_skip" camera_truncated "$good" "$truncated" "$front" <<'PY'
+import json, os, sys
+out, log_id, good, truncated, front = sys.argv[1], sys.argv[2], sys.argv[3], int(sys.argv[4]), sys.argv[5]
+rec = lambda stage: json.load(open(os.path.join(out, log_id, stage, "record.json")))["summary"]
+ortho, ego = rec("ortho"), rec("egoview")
+ego_frames = json.load(open(os.path.join(out, log_id, "egoview", "frames.json")))["frames"]
+shard_log = json.load(open(os.path.join(out, log_id, "shard", "shards.json")))["log"]
+m = json.load(open(os.path.join(out, "manifest.json")))
+logs = {l["log_id"]: l for l in m["logs"]}
+entry, total = logs[log_id]["bad_images"], m["counts"]["bad_images"]
+print(f"  shard record: {shard_log['bad_images']['skipped']} skipped "
+      f"(ortho {entry['stages']['ortho']['images']}, egoview {entry['stages']['egoview']['images']}); "
+      f"manifest totals {total}; ego frames {len(ego_frames)}")
+ok = shard_log["bad_images"] == entry  # the manifest's log entry is the shard record's
+# Every front image is truncated: the egoview left out one per frame, ortho every one it read.
+ok = ok and entry["stages"]["egoview"]["images"] == len(ego_frames) == ego["images_bad"] > 0
+ok = ok and entry["stages"]["ortho"]["images"] == ortho["images_bad"] > 0 and ortho["images_bad"] <= truncated
+ok = ok and entry["skipped"] == ortho["images_bad"] + ego["images_bad"]
+listed = entry["stages"]["ortho"]["listed"]
+ok = ok and len(listed) == min(10, ortho["images_bad"]) and listed == [
+    {"path": b["path"], "error": b["error"]} for b in ortho["bad_images"][:10]]
+ok = ok and all(l["path"].startswith(f"sensors/cameras/{front}/") and l["error"].startswith("corrupt JPEG data")
+                and "\n" not in l["error"] for l in listed + entry["stages"]["egoview"]["listed"])
+# The distinct files named are truncated files the test made.
+named = {l["path"] for l in listed + entry["stages"]["egoview"]["listed"]}
+ok = ok and all(os.path.exists(os.path.join(os.path.dirname(out), "data_skip", log_id, p)) for p in named)
+ok = ok and logs[good]["bad_images"] == {"skipped": 0, "stages": {"ortho": {"images": 0, "listed": []},
+                                                                  "egoview": {"images": 0, "listed": []}}}
+ok = ok and total == {"skipped": entry["skipped"], "logs": 1,
+                      "per_stage": {"ortho": ortho["images_bad"], "egoview": ego["images_bad"]}}
+sys.exit(0 if ok else 1)
+PY
+check "... the corpus summary of tbv-manifest names the total" grep -qE "bad camera images left out \(images.bad_image: skip\): [1-9][0-9]* in 1 log\(s\)" "$work/run_skip.txt"
 rm -rf "$work/unpacked"; mkdir -p "$work/unpacked"
 for s in "$work/out_skip/shards/"*.tar; do tar -xf "$s" -C "$work/unpacked"; done
 check "... and no ego-view sample of that log reaches a shard, every image in the shards decodes" bash -c "

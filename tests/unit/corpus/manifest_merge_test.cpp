@@ -90,6 +90,54 @@ TEST(ManifestMerge, PerLogFieldsPassThroughToTheManifest) {
   EXPECT_EQ(result.manifest["logs"][0]["split_source"], "official");
 }
 
+TEST(BadImagesEntry, CountsEachStageListsAFewAndSkipsStagesWithoutTheCount) {
+  json listed = json::array();
+  for (int i = 0; i < 12; ++i)
+    listed.push_back({{"path", "sensors/cameras/ring_front_center/" + std::to_string(100 + i) + ".jpg"},
+                      {"error", "corrupt JPEG data"}});
+  const json ortho = {{"images_bad", 12}, {"bad_images", listed}, {"casts", 4}};
+  const json ego = {{"images_bad", 3}, {"bad_images", json::array({listed[0], listed[1], listed[2]})}};
+  const json entry = bad_images_entry({{"ortho", ortho}, {"egoview", ego}, {"rasterize", {{"frames", 4}}}});
+  EXPECT_EQ(entry["skipped"], 15);
+  ASSERT_EQ(entry["stages"].size(), 2u);
+  EXPECT_EQ(entry["stages"]["ortho"]["images"], 12);
+  ASSERT_EQ(entry["stages"]["ortho"]["listed"].size(), kBadImagesListedPerStage);
+  EXPECT_EQ(entry["stages"]["ortho"]["listed"][9]["path"], "sensors/cameras/ring_front_center/109.jpg");
+  EXPECT_EQ(entry["stages"]["ortho"]["listed"][9]["error"], "corrupt JPEG data");
+  EXPECT_EQ(entry["stages"]["egoview"]["images"], 3);
+  EXPECT_EQ(entry["stages"]["egoview"]["listed"].size(), 3u);
+  const json none = bad_images_entry({});
+  EXPECT_EQ(none, json({{"skipped", 0}, {"stages", json::object()}}));
+}
+
+TEST(ManifestMerge, BadImageCountsPassThroughPerLogAndAreSummedForTheCorpus) {
+  ScratchDir out;
+  write_synthetic_shard_record(out.path(), "log_a", "shard-hash", 3);
+  write_synthetic_shard_record(out.path(), "log_b", "shard-hash", 3);
+  write_synthetic_shard_record(out.path(), "log_c", "shard-hash", 3);
+  const json bad_a = bad_images_entry(
+      {{"ortho",
+        {{"images_bad", 4}, {"bad_images", json::array({{{"path", "a.jpg"}, {"error", "truncated"}}})}}},
+       {"egoview", {{"images_bad", 1}, {"bad_images", json::array()}}}});
+  const json bad_b = bad_images_entry({{"ortho", {{"images_bad", 2}, {"bad_images", json::array()}}}});
+  for (const auto& [log_id, bad] : {std::pair{"log_a", bad_a}, std::pair{"log_b", bad_b}}) {
+    const fs::path path = log_shard_record_path(out.path(), log_id);
+    json doc = json::parse(read_file(path));
+    doc["log"]["bad_images"] = bad;
+    write_file_atomic(path, doc.dump());
+  }
+  // log_c's record has no "bad_images" (a record of before the field): it counts as none.
+  const ManifestResult result = merge_corpus_manifest({"log_a", "log_b", "log_c"}, out.path(), kOptions);
+  const json& m = result.manifest;
+  EXPECT_EQ(m["logs"][0]["bad_images"]["skipped"], 5);
+  EXPECT_EQ(m["logs"][0]["bad_images"]["stages"]["ortho"]["listed"][0]["path"], "a.jpg");
+  EXPECT_EQ(m["logs"][1]["bad_images"]["stages"]["ortho"]["images"], 2);
+  EXPECT_EQ(m["counts"]["bad_images"],
+            json({{"skipped", 7}, {"logs", 2}, {"per_stage", {{"egoview", 1}, {"ortho", 6}}}}));
+  EXPECT_NE(corpus_summary(result).find("bad camera images left out (images.bad_image: skip): 7 in 2 log(s)"),
+            std::string::npos);
+}
+
 TEST(ManifestMerge, AShardOfTheWrongSizeOrAnotherConfigFailsItsLogOnly) {
   ScratchDir out;
   write_synthetic_shard_record(out.path(), "log_a", "shard-hash", 3, 1, 4000);
