@@ -2,8 +2,10 @@
 #   make demo    install what is missing, build, simulate a procedural-town log, regenerate its corpus
 #   make test    install what is missing, build, run every test
 # Other targets: build, asan (tests under ASan+UBSan), fuzz, fuzz-campaign (10 M runs per fuzz
-# target), bench, bench-corpus (the corpus cost on two fixed logs, docs/performance.md), format,
-# tidy, clean, and corpus (see "Corpus regeneration" below and docs/architecture.md).
+# target), bench, bench-corpus (the corpus cost on two fixed logs, docs/performance.md), soak
+# (make corpus killed -9 at 24 moments, in every stage and the manifest merge, must end
+# byte-identical), format, tidy, clean, and corpus (see "Corpus regeneration" below and
+# docs/architecture.md).
 
 SHELL := /bin/bash
 BUILD ?= build
@@ -17,7 +19,7 @@ DEMO_OUT ?= demo-out
 .DEFAULT_GOAL := help
 
 help:
-	@sed -n '1,6p' Makefile | sed 's/^# \{0,1\}//'
+	@sed -n '1,8p' Makefile | sed 's/^# \{0,1\}//'
 
 deps:
 	@scripts/install-deps.sh --slurm
@@ -157,3 +159,12 @@ corpus: $(FINAL_STAMPS)
 .PHONY: stress
 stress: build
 	KILLS=$${KILLS:-20} bash tests/e2e/corpus_test.sh $(BUILD)
+
+# Kill anywhere, the long form of kill_anywhere_test (`make test` runs 3 kills): SIGKILL of the
+# whole `make corpus` process group at KILLS (default 24) random moments, three inside each
+# per-log stage and three inside the manifest merge, a re-run after each; the corpus must end
+# byte-identical to an uninterrupted run, no kill may leave a half-written file published, and
+# every step must be hit. Prints the kills per step. SEED=N for other moments.
+.PHONY: soak
+soak: build
+	KILLS=$${KILLS:-24} bash tests/e2e/kill_anywhere_test.sh $(BUILD)

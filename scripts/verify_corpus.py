@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Verifies a tbvgen corpus with the Python standard library only.
 
-    scripts/verify_corpus.py OUT [--quiet] [--bytes]
+    scripts/verify_corpus.py OUT [--quiet] [--bytes] [--allow-unlisted]
 
 Checks that OUT/manifest.json is a tbvgen.corpus_manifest/3, that every shard it lists exists
 with the listed size and sha256 and no unlisted .tar lies beside them, and reads every shard
@@ -15,7 +15,9 @@ sidecar and is_match false, every image member is a PNG or JPEG by its magic byt
 per-shard sample counts and the manifest's totals (samples and examples, overall, per view and
 per variant) add up. Exit 0 when all checks pass. --bytes also prints the shard bytes per frame:
 all shards over the corpus frames, and per view the tar bytes of its samples (headers and
-padding included) over the frames of that view.
+padding included) over the frames of that view. --allow-unlisted accepts unlisted .tar files
+beside the listed ones (what a run killed between the manifest's write and the removal of the
+shards it no longer lists leaves; the next tbv-manifest removes them).
 """
 import hashlib
 import json
@@ -130,7 +132,7 @@ def main(argv):
     shard_dir = os.path.join(out, manifest["shard_dir"])
     listed = {s["name"] for s in manifest["shards"]}
     for name in sorted(os.listdir(shard_dir)):
-        if name.endswith(".tar") and name not in listed:
+        if name.endswith(".tar") and name not in listed and "--allow-unlisted" not in argv:
             errors.append(f"{shard_dir}/{name} is not in the manifest")
     ok_logs = {l["log_id"] for l in manifest["logs"] if l["status"] == "ok"}
     total = 0

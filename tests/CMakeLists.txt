@@ -100,6 +100,11 @@ set_tests_properties(slurm_corpus_test PROPERTIES LABELS slurm TIMEOUT 1200 RUN_
 add_test(NAME corpus_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/corpus_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(corpus_test PROPERTIES LABELS e2e TIMEOUT 2400 RUN_SERIAL TRUE)
 
+# Kill anywhere, short form: make corpus killed -9 (its process group) inside ortho, the shard
+# step and the manifest merge, re-run after each, ends byte-identical; `make soak` runs 24 kills.
+add_test(NAME kill_anywhere_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/kill_anywhere_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(kill_anywhere_test PROPERTIES LABELS e2e TIMEOUT 1200 RUN_SERIAL TRUE ENVIRONMENT "KILLS=3;SIM_SECONDS=2")
+
 # Concurrent runs on one OUT: a per-(log, stage) lock across hosts, stale-lock recovery.
 add_test(NAME concurrency_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/concurrency_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(concurrency_test PROPERTIES LABELS e2e TIMEOUT 900 RUN_SERIAL TRUE)

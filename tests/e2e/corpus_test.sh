@@ -4,7 +4,7 @@
 #   2. a second run does nothing and says so;
 #   3. kill -9 at random points (KILLS times, default 5) then a resume -> byte-identical corpus;
 #      then the same inside the shard step alone: only the logs whose shard step had not
-#      finished are redone;
+#      finished are redone (kill_anywhere_test.sh aims kills at every stage and the merge);
 #   4. -j1 with one thread per stage -> byte-identical corpus;
 #   4b. adding a log, changing one log's inputs, removing a log rewrite only that log's shards:
 #      every other shard keeps its bytes and its inode; a removed log's shards are deleted;
@@ -28,11 +28,7 @@ cd "$repo"
 # Any command that stops the script (set -e) says where, so no failure is silent.
 trap 'echo "FAIL: corpus_test.sh stopped at line $LINENO (exit $?): $BASH_COMMAND"' ERR
 
-pass=0; failures=0
-check() {  # check "description" command...
-  local what=$1; shift
-  if "$@"; then echo "PASS: $what"; pass=$((pass + 1)); else echo "FAIL: $what"; failures=$((failures + 1)); fi
-}
+source "$repo/tests/e2e/corpus_lib.sh"  # check, same_corpus, simulate_corpus_inputs
 corpus() {  # corpus OUT [make args...]     (LOGS: $CORPUS_LOGS, default the two simulated logs)
   local out=$1; shift
   make --no-print-directory -s corpus BUILD="$build" SKIP_BUILD=1 LOGS="${CORPUS_LOGS:-$work/logs}" OUT="$out" CONFIG="$work/config.yaml" "$@"
@@ -53,20 +49,10 @@ kept_files() {  # kept_files BEFORE AFTER LOG_ID...: every shard of BEFORE not o
 ran_stages() {  # ran_stages OUTPUT_FILE: the stages that ran ("ok"), sorted, on one line
   grep -oE '^\[corpus\] [^ ]+ [a-z]+: ok' "$1" | awk '{print $3}' | sort -u | tr -d ':' | xargs || true
 }
-same_corpus() {  # same_corpus A B: identical manifest and shards; on a difference, say where
-  if cmp -s "$1/manifest.json" "$2/manifest.json" && diff -rq "$1/shards" "$2/shards" > /dev/null; then return 0; fi
-  echo "  corpora differ ($1 vs $2):"
-  diff -rq "$1/shards" "$2/shards" | head -n 5 | sed 's/^/    /'
-  diff <(python3 -m json.tool "$1/manifest.json") <(python3 -m json.tool "$2/manifest.json") | head -n 20 | sed 's/^/    /'
-  return 1
-}
 
 # --- inputs: two short procedural logs, the test config ---
-"$bin/tbv-simulate" --out "$work/logs" --seed 11 --duration "${SIM_SECONDS:-4}" > "$work/sim1.txt"
-"$bin/tbv-simulate" --out "$work/logs" --seed 12 --duration "${SIM_SECONDS:-4}" > "$work/sim2.txt"
-log1=$(tail -n1 "$work/sim1.txt"); log2=$(tail -n1 "$work/sim2.txt")
 # Shards of at most 2.5 MB: each log has several (<log_id>-000.tar, -001.tar ...).
-printf 'base: %s\ningest:\n  require_camera_images: true\nshard:\n  max_bytes_per_shard: 2500000\n' "$repo/configs/test.yaml" > "$work/config.yaml"
+simulate_corpus_inputs
 
 # 1. reference run (its duration bounds the kill points of step 3)
 SECONDS=0
