@@ -213,7 +213,12 @@ print(f"  shard record: {shard_log['bad_images']['skipped']} skipped "
 ok = shard_log["bad_images"] == entry  # the manifest's log entry is the shard record's
 # Every front image is truncated: the egoview left out one per frame, ortho every one it read.
 ok = ok and entry["stages"]["egoview"]["images"] == len(ego_frames) == ego["images_bad"] > 0
-ok = ok and entry["stages"]["ortho"]["images"] == ortho["images_bad"] > 0 and ortho["images_bad"] <= truncated
+# ortho: exactly the front images it read (its record's inputs), each one a truncated file.
+ortho_read = [i["path"] for i in json.load(open(os.path.join(out, log_id, "ortho", "record.json")))["inputs"]
+              if i["path"].startswith(f"sensors/cameras/{front}/")]
+print(f"  ortho read {len(ortho_read)} of the {truncated} truncated front images")
+ok = ok and entry["stages"]["ortho"]["images"] == ortho["images_bad"] == len(ortho_read) > 0
+ok = ok and len(ortho_read) <= truncated
 ok = ok and entry["skipped"] == ortho["images_bad"] + ego["images_bad"]
 listed = entry["stages"]["ortho"]["listed"]
 ok = ok and len(listed) == min(10, ortho["images_bad"]) and listed == [

@@ -51,6 +51,26 @@ make --no-print-directory -s corpus BUILD="$build" SKIP_BUILD=1 LOGS="$work/logs
   > "$work/run_a.txt" 2>&1 || { cat "$work/run_a.txt"; echo "FAIL: reference corpus run"; exit 1; }
 check "the reference corpus verifies" python3 scripts/verify_corpus.py "$work/A" --quiet
 
+# The after-kill check sees what a kill could leave: a stage output cut short, a file its record
+# does not list, a torn stamp, a shard cut short (each on a fresh copy of A).
+cut_half() { head -c "$(( $(stat -c %s "$1") / 2 ))" "$1" > "$1.cut" && mv "$1.cut" "$1"; }
+torn_is_found() {  # torn_is_found WHAT COMMAND...: COMMAND damages the copy $work/T
+  local what=$1; shift
+  rm -rf "$work/T"; cp -r "$work/A" "$work/T"
+  "$@"
+  if python3 tests/e2e/check_published.py "$work/T" > "$work/torn.txt" 2>&1; then echo "  not found: $what"; return 1; fi
+  echo "  found: $what: $(grep -m1 ERROR "$work/torn.txt")"
+}
+torn_cases() {
+  local T="$work/T/$log1"
+  torn_is_found "an ortho frame image cut short" eval 'cut_half "$(ls "$T"/ortho/*.sensor.jpg | head -n 1)"' &&
+    torn_is_found "a file the rasterize record does not list" touch "$T/rasterize/extra.png" &&
+    torn_is_found "a torn ortho stamp" eval 'head -n 1 "$T/.tbv/ortho.stamp" > "$T/x" && mv "$T/x" "$T/.tbv/ortho.stamp"' &&
+    torn_is_found "a shard cut short" eval 'cut_half "$(ls "$work"/T/shards/*.tar | head -n 1)"'
+}
+check "check_published.py finds a torn stage output, an unlisted file, a torn stamp, a torn shard" torn_cases
+rm -rf "$work/T"
+
 # How long each step takes (ms), which scales the random wait after it starts: per-log stages
 # from run-stage.sh's "ok (X s)" lines (the shortest log), the merge from a timed run of it.
 declare -A step_ms
