@@ -17,7 +17,7 @@ ingest:
   # between the neighbouring poses if they are at most this far apart (flagged "interpolated"
   # in log.json); beyond that the sweep (or image) has no pose and cannot be used.
   pose_interpolation_max_gap_ms: 50.0
-  # Warm-up casts (tbv-method.md §4.8): non-frame sweeps are ray-cast while fewer than
+  # Warm-up casts (docs/method.md §4.8): non-frame sweeps are ray-cast while fewer than
   # warmup_casts casts (frames included) have been done, each after strictly more than
   # warmup_min_motion_m of 2-D motion since the last cast (TbV: 10 and 0.5 m).
   warmup_casts: 10
@@ -154,7 +154,7 @@ rasterize:
   anti_alias: true            # exact-area anti-aliasing; false = hard 8-connected edges
 
 perturb:
-  # The six synthetic negatives of every frame (tbv-method.md §7, docs/stages/perturb.md).
+  # The six synthetic negatives of every frame (docs/method.md §7, docs/stages/perturb.md).
   # Non-fringe radius (m, l-inf): a lane or marking is a candidate when one of its 50 arc-length
   # samples lies strictly within this of the ego; crosswalks within it can be deleted, and an
   # inserted crosswalk's waypoint (or a neighbour of it) must lie within it (TbV: 20 - 5 = 15 m).
@@ -223,7 +223,7 @@ shard:
   eval_splits_only_no_change: true
 
 egoview:
-  # The map in the front-centre camera with LiDAR-depth occlusion (tbv-method.md §6,
+  # The map in the front-centre camera with LiDAR-depth occlusion (docs/method.md §6,
   # docs/stages/egoview.md). Also reads bev.half_extent_m (the local map's lane range) and the
   # perturb section (the six changes, as tbv-perturb).
   camera: ring_front_center
@@ -257,7 +257,7 @@ egoview:
   # vertices, without occlusion (gate_occlusion: false and a large spacing come closest).
   gate_spacing_m: 0.10
   gate_occlusion: true
-  # The real-change label an ego-view sample carries (labels.json, tbv-method.md §9.3): an event
+  # The real-change label an ego-view sample carries (labels.json, docs/method.md §9.3): an event
   # counts when visible in the camera — with the occlusion test (true: hidden behind a
   # LiDAR-observed object = not visible) or by the reference's projection-only rule (false).
   # Both verdicts are always in labels.json.

@@ -1,5 +1,5 @@
 # Reference parity: configs/default.yaml with every place where tbvgen deliberately differs from
-# the TbV reference code (johnwlambert/tbv @ff77e1c, tbv-method.md) switched to the reference's
+# the TbV reference code (johnwlambert/tbv @ff77e1c, docs/method.md) switched to the reference's
 # behaviour. docs/parity.md lists each difference, its default and why the default is what it is.
 # Not switchable (the reference's geometry defects, docs/parity.md "Not reproduced"): the
 # principal point taken as the image centre, rays through pixel corners, first-hit instead of

@@ -1,5 +1,5 @@
 #pragma once
-// Which views a corpus is made of (config key `viewpoint`, tbv-method.md §4 and §6):
+// Which views a corpus is made of (config key `viewpoint`, docs/method.md §4 and §6):
 //   bev       the bird's-eye view: groundmesh, ortho, rasterize, perturb
 //   egoview   the front-centre camera with the map drawn in its perspective: egoview
 //   both      both chains (the default)

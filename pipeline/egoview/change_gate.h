@@ -1,5 +1,5 @@
 #pragma once
-// The ego-view gate of a synthetic change (tbv-method.md §7.6, improved per §11 item 19): the
+// The ego-view gate of a synthetic change (docs/method.md §7.6, improved per §11 item 19): the
 // changed geometry is densified to egoview.gate_spacing_m, lifted onto the ground, and the
 // change is visible when at least one sample projects validly into the image (z > 0, inside)
 // and, with egoview.gate_occlusion, also passes the LiDAR depth test. The reference tests only

@@ -1,5 +1,5 @@
 #pragma once
-// A dense LiDAR depth map in one camera (tbv-method.md §6.2): z_cam (metres along the optical
+// A dense LiDAR depth map in one camera (docs/method.md §6.2): z_cam (metres along the optical
 // axis) per pixel, NaN where the returns give no support.
 //  1. splat: every point that projects validly (PinholeCamera::is_valid) writes its z into the
 //     pixel containing it; the smallest z wins (z-buffer);
@@ -50,7 +50,7 @@ class DepthMap {
   int splatted_ = 0;
 };
 
-/// The occlusion test of tbv-method.md §6.3 per pixel: a map point at depth z and range d
+/// The occlusion test of docs/method.md §6.3 per pixel: a map point at depth z and range d
 /// (metres from the camera centre) drawn at pixel (col, row) is visible when
 ///   z <= D(col, row) + slack,  slack = slack_m * d / max(d_max, slack_min_range_m),
 /// d_max being the largest range of the entity being drawn (the reference's "samples of the same

@@ -1,6 +1,6 @@
 #pragma once
 // The `egoview:` config section (configs/default.yaml documents every key; method and
-// deviations: docs/stages/egoview.md, tbv-method.md §6).
+// deviations: docs/stages/egoview.md, docs/method.md §6).
 #include <string>
 
 namespace tbv {

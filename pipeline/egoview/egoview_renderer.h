@@ -1,5 +1,5 @@
 #pragma once
-// The ego-view map (tbv-method.md §6): a LocalMap drawn in one camera at full resolution, RGB,
+// The ego-view map (docs/method.md §6): a LocalMap drawn in one camera at full resolution, RGB,
 // black background, layers back to front as the BEV (no stop lines):
 //   1 drivable areas (100,100,100), within egoview.drivable_area_range_m (l-inf) of the ego
 //   2 lane polygons (168,168,168)

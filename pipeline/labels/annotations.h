@@ -1,5 +1,5 @@
 #pragma once
-// The hand-made annotations of real map changes (tbv_val_split_annotations.json, tbv-method.md
+// The hand-made annotations of real map changes (tbv_val_split_annotations.json, docs/method.md
 // §9.1): a JSON list of {log_id, events: [...]}, one record per log.
 //
 // Known quirks that are tolerated (docs/stages/labels.md):

@@ -1,5 +1,5 @@
 #pragma once
-// The change classes of TbV, on both sides of the duality (tbv-method.md §8.2, §9.1).
+// The change classes of TbV, on both sides of the duality (docs/method.md §8.2, §9.1).
 //
 // World side: what changed in the real world, as the annotators wrote it ("new crosswalk paint"
 // is a world-side insert_crosswalk). Map side: what is wrong with the (stale) map relative to the

@@ -1,5 +1,5 @@
 #pragma once
-// Distances from a frame's 2-D ego position to a change event (tbv-method.md §9.2, §10 item 12).
+// Distances from a frame's 2-D ego position to a change event (docs/method.md §9.2, §10 item 12).
 //
 // Two rules live side by side:
 //  * reference (Ref code): Euclidean distance; for a crosswalk to its BOUNDARY RING, so a point

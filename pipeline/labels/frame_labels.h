@@ -1,5 +1,5 @@
 #pragma once
-// Labels of real val/test frames (tbv-method.md §9.2-9.4), under two rules at once:
+// Labels of real val/test frames (docs/method.md §9.2-9.4), under two rules at once:
 //  * reference: an event is in range when its Euclidean distance (crosswalk: to the boundary
 //    ring; lane: to the polyline) is < radius (20 m) — what Ref's evaluation computes;
 //  * paper: in range when the l-inf distance to the event geometry (crosswalk: 0 inside) is

@@ -1,5 +1,5 @@
 #pragma once
-// The TbV metric (tbv-method.md §9.5): two classes, changed (is_match = false) and unchanged
+// The TbV metric (docs/method.md §9.5): two classes, changed (is_match = false) and unchanged
 // (is_match = true); the accuracy of each class is the fraction of its frames predicted
 // correctly over the whole split; mAcc is their mean (equivalently the mean of the diagonal of
 // the column-normalised confusion matrix). A class with no frames has an undefined accuracy:

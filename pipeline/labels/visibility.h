@@ -1,5 +1,5 @@
 #pragma once
-// Ego-view visibility of a change event (tbv-method.md §9.3): the event's geometry (crosswalk
+// Ego-view visibility of a change event (docs/method.md §9.3): the event's geometry (crosswalk
 // ring closed by repeating its first vertex, lane polyline as it is) is resampled to
 // floor(length / spacing) + 1 points spread evenly by arc length (spacing 0.10 m), lifted to 3-D,
 // moved into the ego frame of the image time and projected into the front-centre camera. The

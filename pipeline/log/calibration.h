@@ -1,5 +1,5 @@
 #pragma once
-// Reading the raw tables of a log by column name (av2-log-format.md §2.2-2.5): calibration
+// Reading the raw tables of a log by column name (docs/log-format.md §2.2-2.5): calibration
 // (egovehicle_SE3_sensor + intrinsics), the ego poses, and LiDAR sweeps. Every error is a
 // tbv::Error naming the file and the problem (missing column, wrong type, bad row).
 #include <cstdint>

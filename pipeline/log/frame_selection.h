@@ -1,12 +1,12 @@
 #pragma once
 // Which LiDAR sweeps become frames, and which are ray-cast during warm-up.
 //
-// Frames (tbv-method.md §3.1, `generate_eval_timestamp_list.py`): visit the sweeps in time
+// Frames (docs/method.md §3.1, `generate_eval_timestamp_list.py`): visit the sweeps in time
 // order, skip unusable ones (a required camera without an image, or no pose), keep the first
 // usable sweep, then keep a sweep when its 2-D ego position is STRICTLY more than
 // frame_spacing_m (Euclidean, xy) from the last kept sweep.
 //
-// Casts (tbv-method.md §4.8, the BEV temporal loop): starting from last_cast_xy = (0, 0) and
+// Casts (docs/method.md §4.8, the BEV temporal loop): starting from last_cast_xy = (0, 0) and
 // no casts, a sweep is cast when it is usable and either it is a frame, or fewer than
 // warmup_casts casts have been done and it moved strictly more than warmup_min_motion_m from
 // the last cast. Every frame is a cast; "warm-up casts" are the casts that are not frames.

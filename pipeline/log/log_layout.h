@@ -1,5 +1,5 @@
 #pragma once
-// Finding the files of one raw AV2/TbV log folder (av2-log-format.md §1):
+// Finding the files of one raw AV2/TbV log folder (docs/log-format.md §1):
 //   city_SE3_egovehicle.feather, calibration/{egovehicle_SE3_sensor,intrinsics}.feather,
 //   map/{log_map_archive_*.json, *_ground_height_surface____*.npy, *___img_Sim2_city.json},
 //   sensors/lidar/<ts>.feather, sensors/cameras/<camera>/<ts>.jpg

@@ -1,6 +1,6 @@
 #pragma once
 // The TbV variants of a frame: the true map and the six synthetic changes, with the class
-// indices of the reference's dataset loader (tbv-method.md §8.2).
+// indices of the reference's dataset loader (docs/method.md §8.2).
 #include <array>
 #include <optional>
 #include <string_view>

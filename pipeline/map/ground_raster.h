@@ -28,7 +28,7 @@ class GroundRaster {
   float cell(std::int64_t row, std::int64_t col) const;
   const std::vector<float>& heights() const { return heights_; }
 
-  /// The API's nearest-lower-cell lookup (§5.3 of av2-log-format.md). NaN = unknown.
+  /// The API's nearest-lower-cell lookup (§5.3 of docs/log-format.md). NaN = unknown.
   double height_at(double x, double y) const;
   /// Bilinear interpolation between cell centres; NaN if any of the four cells is unknown.
   double height_bilinear(double x, double y) const;

@@ -1,5 +1,5 @@
 #pragma once
-// The TbV local vector map (tbv-method.md §5.1): the part of a log's vector map around one ego
+// The TbV local vector map (docs/method.md §5.1): the part of a log's vector map around one ego
 // position that one output image renders and one perturbation edits. Built fresh per image.
 //   lanes      every lane with at least one of the 50 arc-length samples (2-D, on xy) of either
 //              boundary strictly within `lane_range_m` (l-inf) of the centre

@@ -1,5 +1,5 @@
 #pragma once
-// Ego-body masks: per camera a polygon (TbV defaults, tbv-method.md §4.4) stored in
+// Ego-body masks: per camera a polygon (TbV defaults, docs/method.md §4.4) stored in
 // configs/masks/<camera>.json in the image resolution it was drawn for:
 //   {"camera": "ring_rear_left", "image_width": 2048, "image_height": 1550,
 //    "polygon": [[u, v], ...]}          (u = column, v = row, pixel-index coordinates)

@@ -1,6 +1,6 @@
 #pragma once
 // Filling the gaps of the orthoimage: bounded hole filling by default (replaces the reference's
-// Delaunay interpolation, tbv-method.md §4.9 step 6 and §11 items 6 and 9), and that
+// Delaunay interpolation, docs/method.md §4.9 step 6 and §11 items 6 and 9), and that
 // interpolation itself for reference parity (ortho.fill, fill_linear_triangulation below).
 //
 // Which pixels: the holes INSIDE the observed region, defined as the morphological closing of
@@ -26,7 +26,7 @@ inline constexpr std::uint8_t kValidNever = 0;
 /// 128 in `valid`, returns how many pixels were filled. max_px <= 0 does nothing.
 std::size_t fill_holes(cv::Mat& rgb, cv::Mat& valid, int max_px);
 
-/// The reference's densification (tbv-method.md §4.9 step 6, ortho.fill: linear_triangulation):
+/// The reference's densification (docs/method.md §4.9 step 6, ortho.fill: linear_triangulation):
 /// every unobserved pixel inside the convex hull of the observed pixel centres gets the linear
 /// interpolation, per channel, over the Delaunay triangulation of the observed pixels (rounded
 /// to the nearest level; the reference truncates), and is marked 128; pixels outside the hull

@@ -1,7 +1,7 @@
 #pragma once
 // Inverse (backward) projection of the orthoimage: for every BEV pixel, its ground point is
-// projected into each buffered image and sampled bilinearly (tbv-method.md §11 item 1,
-// toolchain.md §3c).
+// projected into each buffered image and sampled bilinearly (docs/method.md §11 item 1,
+// docs/performance.md §F3).
 //
 //  * Heights: a per-frame height table, the mesh triangles rasterised onto the canvas (pixel
 //    centre inside the triangle's xy, barycentric z; on shared edges the first triangle in mesh

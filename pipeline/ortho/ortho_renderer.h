@@ -1,6 +1,6 @@
 #pragma once
 // The BEV sensor image (orthoimage) of a frame from the ring buffers of camera images
-// (tbv-method.md §4; docs/stages/ortho.md). Two modes:
+// (docs/method.md §4; docs/stages/ortho.md). Two modes:
 //
 //  * raycast (the TbV method, improved): every unmasked pixel of an image is cast ONCE when the
 //    image enters its camera's ring buffer (Embree coherent 4x4 packets through the pixel

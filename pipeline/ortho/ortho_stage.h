@@ -15,7 +15,7 @@ namespace tbv {
 inline constexpr const char* kOrthoFramesFile = "frames.json";
 inline constexpr const char* kOrthoFramesFormat = "tbvgen.ortho.frames/1";
 
-/// The AV2 ring-camera order (tbv-method.md §2.1), the last tie-break between views.
+/// The AV2 ring-camera order (docs/method.md §2.1), the last tie-break between views.
 const std::vector<std::string>& ring_camera_order();
 /// Index of a camera in that order; cameras not in it come after, in the order given.
 int camera_order_index(const std::string& camera, const std::vector<std::string>& cameras);

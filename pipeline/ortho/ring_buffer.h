@@ -1,5 +1,5 @@
 #pragma once
-// A fixed-capacity FIFO per camera: the reference's RING_BUFFER_LEN deques (tbv-method.md §4.7,
+// A fixed-capacity FIFO per camera: the reference's RING_BUFFER_LEN deques (docs/method.md §4.7,
 // §4.8). Pushing into a full buffer drops the oldest entry. Iteration is oldest -> newest.
 #include <cstddef>
 #include <deque>

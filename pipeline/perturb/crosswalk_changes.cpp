@@ -1,5 +1,5 @@
 // The crosswalk changes: delete a nearby crosswalk, insert a synthetic one across a lane
-// (tbv-method.md §7.4.5-7.4.6).
+// (docs/method.md §7.4.5-7.4.6).
 #include <fmt/format.h>
 
 #include <algorithm>

@@ -1,5 +1,5 @@
 // The lane changes: delete a marking, change its colour or its dash/solid structure, add a
-// bike lane (tbv-method.md §7.4.1-7.4.4).
+// bike lane (docs/method.md §7.4.1-7.4.4).
 #include <fmt/format.h>
 
 #include <algorithm>

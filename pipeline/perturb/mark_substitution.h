@@ -1,5 +1,5 @@
 #pragma once
-// The lane-mark substitution tables of the colour and the dash/solid changes (tbv-method.md
+// The lane-mark substitution tables of the colour and the dash/solid changes (docs/method.md
 // §7.5), plus the painted substitutes for implicit (NONE) boundaries in the structure change,
 // which the paper allows and the reference does not (docs/stages/perturb.md).
 #include <optional>

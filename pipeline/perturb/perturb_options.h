@@ -1,6 +1,6 @@
 #pragma once
 // The `perturb:` config section (configs/default.yaml documents every key; the method is
-// tbv-method.md §7, the deviations docs/stages/perturb.md).
+// docs/method.md §7, the deviations docs/stages/perturb.md).
 #include <string_view>
 
 #include "map/local_map.h"

@@ -1,5 +1,5 @@
 #pragma once
-// The six synthetic map changes of TbV (tbv-method.md §7), each an edited copy of a frame's
+// The six synthetic map changes of TbV (docs/method.md §7), each an edited copy of a frame's
 // local vector map. Every change is drawn from its own seeded PerturbRng, is bounded
 // (options.max_attempts) and is audited: the result says what was changed (entity ids, old and
 // new attributes and geometry in city coordinates), or why the change is impossible for this
@@ -63,7 +63,7 @@ Perturbation add_bike_lane(const LocalMap& base, const PerturbOptions& options, 
 Perturbation delete_crosswalk(const LocalMap& base, const PerturbOptions& options, PerturbRng& rng);
 Perturbation insert_crosswalk(const LocalMap& base, const PerturbOptions& options, PerturbRng& rng);
 
-// Shared helpers (tbv-method.md §7.2), public for tests.
+// Shared helpers (docs/method.md §7.2), public for tests.
 
 /// Successor walk from `start`: while shorter than `length`, the last lane has successors and
 /// EVERY successor is in the local map, append one chosen uniformly. Stops early (instead of

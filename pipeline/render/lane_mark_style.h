@@ -2,7 +2,7 @@
 // How a lane-boundary mark is drawn in the BEV map raster: its colour and its strokes (one
 // line on the boundary, or two lines offset to either side, each solid or dashed).
 //
-// The side rule for the mixed types (TbV method §5.5, AV2 convention: a double mark is named
+// The side rule for the mixed types (docs/method.md §5.5, AV2 convention: a double mark is named
 // from the lane's inside outward): the FIRST-named pattern lies on the lane side. The lane side
 // of a right boundary is to the left of its direction of travel, that of a left boundary to the
 // right. DASH_SOLID_WHITE, which the reference rejects, is drawn as the mirror image of
@@ -23,7 +23,7 @@ struct Rgb {
   bool operator==(const Rgb&) const = default;
 };
 
-/// The BEV palette (TbV method §5.4).
+/// The BEV palette (docs/method.md §5.4).
 namespace bev_colour {
 inline constexpr Rgb kBackground{0, 0, 0};
 inline constexpr Rgb kDrivableArea{100, 100, 100};

@@ -1,5 +1,5 @@
 #pragma once
-// The BEV map raster (TbV method §5): a local VectorMap drawn on a BevCanvas as a CV_8UC3 RGB
+// The BEV map raster (docs/method.md §5): a local VectorMap drawn on a BevCanvas as a CV_8UC3 RGB
 // image, layers back to front:
 //   0 background black, 1 drivable areas, 2 lane polygons, 3 lane boundaries (per lane in map
 //   order: right then left, each only if flagged), 4 stop lines (intersection lanes),

@@ -33,7 +33,7 @@ Polyline2 sub_polyline(const Polyline2& polyline, const std::vector<double>& cum
 /// to its midpoint (a two-point piece of zero length, drawn as a dot).
 std::vector<Polyline2> dash_pieces(const Polyline2& polyline, double on, double off, double end_trim = 0.0);
 
-/// The rectangle fitted to a crosswalk's two edges (TbV method §5.7): edge A (the shorter one,
+/// The rectangle fitted to a crosswalk's two edges (docs/method.md §5.7): edge A (the shorter one,
 /// v0 -> v1 in stored order) and v2 where the normal through v0 meets edge B's line,
 /// v3 = v2 + (v1 - v0). length() = |v1 - v0| is measured along the walking axis.
 struct CrosswalkRectangle {

@@ -13,7 +13,7 @@
 namespace tbv::sim {
 
 std::vector<cv::Point> ego_body_polygon(const SimCamera& cam) {
-  // TbV mask polygons (tbv-method.md §4.4): front centre at 1550x2048, the rear two drawn at
+  // TbV mask polygons (docs/method.md §4.4): front centre at 1550x2048, the rear two drawn at
   // full resolution 2048x1550 (TbV scales them by 0.5 for its 1024x775 images).
   std::vector<cv::Point2d> pts;
   double ref_w = 2048, ref_h = 1550;

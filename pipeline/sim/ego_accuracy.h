@@ -74,7 +74,7 @@ struct EgoAccuracyOptions {
   // egoview.slack_m / egoview.slack_min_range_m of the run: an occluded pixel counts only when the
   // ground behind the car is farther than the car by more than the largest slack the occlusion
   // test can grant there (slack_m * range / slack_min_range_m) — nearer than that, drawing it is
-  // the method (tbv-method.md §6.3), not an error.
+  // the method (docs/method.md §6.3), not an error.
   double slack_m = 3.0;
   double slack_min_range_m = 30.0;
 };

@@ -15,7 +15,7 @@
 namespace {
 
 constexpr const char* kDescription =
-    R"(tbv-score: mAcc of map-change predictions on labelled real frames (TbV §9.5).
+    R"(tbv-score: mAcc of map-change predictions on labelled real frames (docs/method.md §9.5).
 
 LABELS.json  a JSON list, one object per frame, as the labels library writes it
              (tbv::write_frame_labels). Read keys:

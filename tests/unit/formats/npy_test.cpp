@@ -60,7 +60,7 @@ TEST(NpyReal, PittsburghGroundRaster) {
   EXPECT_EQ(array.cols(), 880u);
   ASSERT_EQ(array.values.size(), 785u * 880u);
   EXPECT_EQ(array.values[0], 63.0f);
-  EXPECT_EQ(array.values[450 * 880 + 334], 66.5625f);  // the worked example of av2-log-format §5.3
+  EXPECT_EQ(array.values[450 * 880 + 334], 66.5625f);  // the worked example of docs/log-format.md §5.3
   std::size_t finite = 0;
   float lo = 1e9f, hi = -1e9f;
   for (float v : array.values) {

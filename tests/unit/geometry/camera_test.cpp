@@ -1,5 +1,5 @@
 // PinholeCamera on synthetic calibrations with known answers (the real-calibration checks of
-// av2-log-format.md §3.4 live in tests/unit/log/calibration_test.cpp, which can read Feather).
+// docs/log-format.md §3.4 live in tests/unit/log/calibration_test.cpp, which can read Feather).
 #include <gtest/gtest.h>
 
 #include <cmath>

@@ -1,5 +1,5 @@
 // The annotation reader: hand-made quirks and errors, and the counts of the real val file
-// (tbv-method.md §9.1, data README "tbv_annotations").
+// (docs/method.md §9.1, data README "tbv_annotations").
 #include "labels/annotations.h"
 
 #include <gtest/gtest.h>

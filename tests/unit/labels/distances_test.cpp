@@ -1,4 +1,4 @@
-// Event distances under both rules, on geometry with known answers (tbv-method.md §9.2).
+// Event distances under both rules, on geometry with known answers (docs/method.md §9.2).
 #include "labels/distances.h"
 
 #include <gtest/gtest.h>

@@ -1,5 +1,5 @@
 // Frame labels (duality, first-event rule, categories, both rules), ego-view visibility and the
-// JSON output (tbv-method.md §9.1-9.4).
+// JSON output (docs/method.md §9.1-9.4).
 #include "labels/frame_labels.h"
 
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// mAcc on known confusions, the scoring library and tbv-score end to end (tbv-method.md §9.5).
+// mAcc on known confusions, the scoring library and tbv-score end to end (docs/method.md §9.5).
 #include "labels/macc.h"
 
 #include <gtest/gtest.h>

@@ -1,4 +1,4 @@
-// Calibration, poses and sweeps read from the real sample logs (av2-log-format.md §2.8, §3.4).
+// Calibration, poses and sweeps read from the real sample logs (docs/log-format.md §2.8, §3.4).
 #include "log/calibration.h"
 
 #include <gtest/gtest.h>

@@ -89,7 +89,7 @@ TEST(GroundMeshStage, RealSampleLogEndToEnd) {
   EXPECT_GT(json.at("cells").at("extended").get<std::size_t>(), 0u);
   EXPECT_GT(edge_vertices, 0u);
   // Under the frame's ego: the mesh agrees with the raster's own lookup (0.3 m cells, float16
-  // heights), and the ego origin sits ~0.32 m above the ground (av2-log-format.md §5.3).
+  // heights), and the ego origin sits ~0.32 m above the ground (docs/log-format.md §5.3).
   const QuatPose& ego = shard.frames[0].city_SE3_ego;
   const double ground = GroundMeshHeights(mesh, 1.0).height_at(ego.tx, ego.ty);
   EXPECT_NEAR(ground, raster.height_at(ego.tx, ego.ty), 0.15);

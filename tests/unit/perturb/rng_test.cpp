@@ -69,7 +69,7 @@ TEST(PerturbRng, NormalHasTheRequestedMoments) {
   const double mean = sum / n;
   EXPECT_NEAR(mean, 3.5, 0.01);
   EXPECT_NEAR(std::sqrt(sum_sq / n - mean * mean), 1.0, 0.01);
-  // clip(N(3.5, 1), 2, 4): P(x <= 2) = 6.68 %, P(x >= 4) = 30.85 % (tbv-method.md §7.4.6).
+  // clip(N(3.5, 1), 2, 4): P(x <= 2) = 6.68 %, P(x >= 4) = 30.85 % (docs/method.md §7.4.6).
   EXPECT_NEAR(static_cast<double>(clipped_low) / n, 0.0668, 0.003);
   EXPECT_NEAR(static_cast<double>(clipped_high) / n, 0.3085, 0.004);
 }

@@ -10,7 +10,7 @@
 namespace tbv {
 namespace {
 
-// The first pose of the real sample log 7fab2350 (av2-log-format.md §2.8).
+// The first pose of the real sample log 7fab2350 (docs/log-format.md §2.8).
 const Eigen::Vector2d kEgo(5172.668216028519, 2419.102799750701);
 
 TEST(BevCanvas, SizeIs2001AtTwoCentimetres) {

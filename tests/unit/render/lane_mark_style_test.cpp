@@ -37,7 +37,7 @@ TEST(LaneMarkStyle, DoubleMarksHaveTwoOffsetStrokes) {
 }
 
 TEST(LaneMarkStyle, MixedMarksPutTheFirstNamedPatternOnTheLaneSide) {
-  // tbv-method.md §5.5: SOLID_DASH on a right boundary: left offset solid, right offset dashed.
+  // docs/method.md §5.5: SOLID_DASH on a right boundary: left offset solid, right offset dashed.
   const std::vector<MarkStroke> left_solid = {{kSolid, +1}, {kDashed, -1}};
   const std::vector<MarkStroke> left_dashed = {{kDashed, +1}, {kSolid, -1}};
   EXPECT_EQ(mark_strokes(T::SolidDashWhite, BoundarySide::Right), left_solid);

@@ -15,7 +15,7 @@
 namespace tbv {
 namespace {
 
-// The first pose of the log (av2-log-format.md §2.8).
+// The first pose of the log (docs/log-format.md §2.8).
 const Eigen::Vector2d kFirstPose(5172.668216028519, 2419.102799750701);
 
 std::filesystem::path map_file(const std::filesystem::path& data) {
