@@ -24,9 +24,13 @@ fi
 run_target() {  # target -> build-fuzz/campaign/<target>/{log.txt,time.txt,status}
   local name=$1 dir=$out/$1
   rm -rf "$dir"; mkdir -p "$dir/corpus"
-  local status=ok
+  local status=ok code=0
   /usr/bin/time -v -o "$dir/time.txt" "build-fuzz/bin/fuzz_$name" -runs="$runs" -print_final_stats=1 \
-    -artifact_prefix="$dir/" "$dir/corpus" "tests/fuzz/corpus/$name" > "$dir/log.txt" 2>&1 || status=crash
+    -artifact_prefix="$dir/" "$dir/corpus" "tests/fuzz/corpus/$name" > "$dir/log.txt" 2>&1 || code=$?
+  # A crash leaves an artifact (crash-*, leak-*, timeout-*, oom-*); any other failure is a stop.
+  if compgen -G "$dir/crash-*" > /dev/null || compgen -G "$dir/leak-*" > /dev/null ||
+     compgen -G "$dir/timeout-*" > /dev/null || compgen -G "$dir/oom-*" > /dev/null; then status=crash
+  elif [[ $code -ne 0 ]]; then status="stopped (exit $code)"; fi
   echo "$status" > "$dir/status"
   echo "[fuzz-campaign] $name: $status ($(grep -o 'number_of_executed_units: [0-9]*' "$dir/log.txt" | tail -n1))"
 }
@@ -49,7 +53,8 @@ for name in targets:
     d = os.path.join(out, name)
     log, timing = open(os.path.join(d, "log.txt")).read(), open(os.path.join(d, "time.txt")).read()
     status = open(os.path.join(d, "status")).read().strip()
-    execs = field(log, r"stat::number_of_executed_units: (\d+)", int)
+    # A stopped run prints no final stats: its last progress line says how far it got.
+    execs = field(log, r"stat::number_of_executed_units: (\d+)", int) or field(log, r"#(\d+)\s", int)
     wall = seconds(re.search(r"Elapsed \(wall clock\) time \(h:mm:ss or m:ss\): (\S+)", timing).group(1))
     cpu = field(timing, r"User time \(seconds\): ([\d.]+)") + field(timing, r"System time \(seconds\): ([\d.]+)")
     rss_mb = field(timing, r"Maximum resident set size \(kbytes\): (\d+)", int) / 1024
