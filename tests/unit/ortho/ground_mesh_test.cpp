@@ -113,13 +113,18 @@ TEST(GroundMesh, UnionOfNeighbourhoodsSharesVerticesAndIgnoresCentreOrder) {
   EXPECT_EQ(stats.cells_covered, 2u * 51u * 51u - 31u * 21u);
 }
 
-TEST(GroundMesh, NanBlockDropsExactlyTheCellsTouchingIt) {
-  // 0.5 m cells from -5 m: vertex x = i reads raster columns 2i+9 and 2i+10 (same for rows).
-  GroundRaster flat = synthetic_raster(60, 0.5, -5.0, [](double, double) { return 7.0; });
+// A flat 7 m raster of 0.5 m cells from -5 m with a 4 x 2 block of NaN cells (rows 16-17,
+// columns 20-23): vertex x = i reads raster columns 2i+9 and 2i+10 (same for rows).
+GroundRaster raster_with_nan_block() {
+  const GroundRaster flat = synthetic_raster(60, 0.5, -5.0, [](double, double) { return 7.0; });
   std::vector<float> heights = flat.heights();
   for (std::size_t r = 16; r <= 17; ++r)
     for (std::size_t c = 20; c <= 23; ++c) heights[r * 60 + c] = std::numeric_limits<float>::quiet_NaN();
-  const GroundRaster raster(60, 60, heights, flat.city_to_raster());
+  return GroundRaster(60, 60, heights, flat.city_to_raster());
+}
+
+TEST(GroundMesh, NanBlockDropsExactlyTheCellsTouchingIt) {
+  const GroundRaster raster = raster_with_nan_block();
   // So vertices x in {5, 6, 7}, y in {3, 4} are unknown, and cells i in 4..7, j in 2..4 touch them.
   GroundMeshStats stats;
   const TriangleMesh mesh = build_ground_mesh(raster, {{10.0, 10.0}}, 10.0, 1.0, &stats);
@@ -149,11 +154,7 @@ TEST(GroundMesh, CellsOutsideTheRasterAreDropped) {
 TEST(GroundMesh, ExtendedEdgeMeshesEveryCellTouchingTheNanBlock) {
   // The raster of NanBlockDropsExactlyTheCellsTouchingIt: with MeshEdge::extend the six unknown
   // vertices take the mean of the known cells near them (all 7 m), so no cell is dropped.
-  GroundRaster flat = synthetic_raster(60, 0.5, -5.0, [](double, double) { return 7.0; });
-  std::vector<float> heights = flat.heights();
-  for (std::size_t r = 16; r <= 17; ++r)
-    for (std::size_t c = 20; c <= 23; ++c) heights[r * 60 + c] = std::numeric_limits<float>::quiet_NaN();
-  const GroundRaster raster(60, 60, heights, flat.city_to_raster());
+  const GroundRaster raster = raster_with_nan_block();
   GroundMeshStats stats;
   const TriangleMesh mesh = build_ground_mesh(raster, {{10.0, 10.0}}, 10.0, 1.0, &stats, MeshEdge::extend);
   EXPECT_EQ(stats.cells_kept, 400u);
