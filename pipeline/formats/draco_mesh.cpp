@@ -5,10 +5,13 @@
 #include <draco/core/draco_version.h>
 #include <draco/mesh/mesh.h>
 
+#include <algorithm>
 #include <cfloat>
 #include <cmath>
 #include <limits>
 #include <memory>
+#include <optional>
+#include <string_view>
 
 #include "core/error.h"
 
@@ -54,7 +57,56 @@ std::unique_ptr<draco::Mesh> to_draco(const TriangleMesh& mesh) {
   return out;
 }
 
+/// Little-endian base-128 varint at bytes[at], advancing `at`; nullopt when truncated or longer
+/// than 32 bits.
+std::optional<std::uint64_t> read_varint(std::string_view bytes, std::size_t& at) {
+  std::uint64_t value = 0;
+  for (int shift = 0; shift < 35 && at < bytes.size(); shift += 7) {
+    const auto byte = static_cast<std::uint8_t>(bytes[at++]);
+    value |= static_cast<std::uint64_t>(byte & 0x7f) << shift;
+    if ((byte & 0x80) == 0) return value;
+  }
+  return std::nullopt;
+}
+
+/// libdraco allocates its corner table from the face and vertex counts of the connectivity
+/// header before it reads a single symbol, so a few damaged bytes can ask for gigabytes. The
+/// counts are read here first (Draco bitstream 2.2, which libdraco 1.5 writes: "DRACO", major,
+/// minor, geometry type, method, 16-bit flags; edgebreaker: traversal type, varint vertices,
+/// varint faces; sequential: varint faces, varint points) and bounded by the input's size: a
+/// valid edgebreaker mesh spends a fraction of a bit per face, tbvgen's about 8 bits per face,
+/// so more than kMaxCountPerByte per input byte is not a mesh that file can hold.
+constexpr std::uint64_t kMaxCountPerByte = 64;
+constexpr std::uint64_t kMaxCountSlack = 1024;
+
+std::pair<std::uint64_t, std::uint64_t> header_counts(std::string_view bytes, const std::string& where) {
+  constexpr std::size_t kHeaderBytes = 11;
+  TBV_CHECK(bytes.size() >= kHeaderBytes && bytes.substr(0, 5) == "DRACO", where, "not a Draco file");
+  const int major = static_cast<std::uint8_t>(bytes[5]), minor = static_cast<std::uint8_t>(bytes[6]);
+  TBV_CHECK(major == 2 && minor == 2, where,
+            "Draco bitstream version {}.{}; tbvgen reads 2.2, the version its writer (libdraco 1.5) makes",
+            major, minor);
+  const auto method = static_cast<std::uint8_t>(bytes[8]);
+  const auto flags = static_cast<std::uint16_t>(static_cast<std::uint8_t>(bytes[9]) |
+                                                static_cast<std::uint8_t>(bytes[10]) << 8);
+  TBV_CHECK((flags & 0x8000) == 0, where, "Draco file carries metadata, which tbvgen's writer never adds");
+  TBV_CHECK(method <= 1, where, "unknown Draco encoding method {}", method);
+  std::size_t at = kHeaderBytes + (method == 1 ? 1 : 0);  // edgebreaker: traversal type first
+  const std::optional<std::uint64_t> first = read_varint(bytes, at), second = read_varint(bytes, at);
+  TBV_CHECK(first && second, where, "truncated Draco connectivity header");
+  return {*first, *second};
+}
+
+void check_header_counts(std::string_view bytes, const std::string& where) {
+  const auto [first, second] = header_counts(bytes, where);
+  const std::uint64_t limit = kMaxCountPerByte * bytes.size() + kMaxCountSlack;
+  TBV_CHECK(first <= limit && second <= limit, where,
+            "Draco connectivity header declares {} vertices/faces in a {}-byte file (at most {}): corrupt",
+            std::max(first, second), bytes.size(), limit);
+}
+
 std::unique_ptr<draco::Mesh> decode_to_draco(std::string_view bytes, const std::string& where) {
+  check_header_counts(bytes, where);
   draco::DecoderBuffer type_buffer;
   type_buffer.Init(bytes.data(), bytes.size());
   const auto type = draco::Decoder::GetEncodedGeometryType(&type_buffer);
@@ -112,6 +164,11 @@ std::vector<std::array<std::uint32_t, 3>> read_triangles(const draco::Mesh& mesh
 }
 
 }  // namespace
+
+std::pair<std::uint64_t, std::uint64_t> draco_header_counts(std::string_view bytes,
+                                                            const std::string& where) {
+  return header_counts(bytes, where);
+}
 
 DracoMethod parse_draco_method(const std::string& name, const std::string& where) {
   if (name == "edgebreaker") return DracoMethod::edgebreaker;

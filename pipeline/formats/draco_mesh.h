@@ -18,6 +18,7 @@
 #include <cstdint>
 #include <string>
 #include <string_view>
+#include <utility>
 
 #include "geometry/triangle_mesh.h"
 
@@ -66,6 +67,13 @@ DracoEncoding encode_draco_mesh(const TriangleMesh& mesh, const DracoOptions& op
 /// Decodes a .drc mesh with a 3 x float32 POSITION attribute. tbv::Error(where, ...) on anything
 /// malformed (not Draco, a point cloud, no positions, non-finite values, bad indices).
 TriangleMesh decode_draco_mesh(std::string_view bytes, const std::string& where);
+
+/// The two counts at the start of a Draco 2.2 mesh's connectivity header, which libdraco sizes
+/// its tables from before reading any symbol: edgebreaker (vertices, faces), sequential (faces,
+/// points). decode_draco_mesh rejects a file whose counts exceed 64 per byte of the file + 1024
+/// (a decompression bomb: 101 bytes asked libdraco for 3.4 GB). tbv::Error(where, ...) for
+/// another bitstream version, metadata, an unknown method or a truncated header.
+std::pair<std::uint64_t, std::uint64_t> draco_header_counts(std::string_view bytes, const std::string& where);
 
 /// The largest Euclidean distance between vertex i of `a` and vertex i of `b`; tbv::Error when
 /// the vertex counts differ.

@@ -7,6 +7,8 @@
 #include <random>
 
 #include "core/error.h"
+#include "core/files.h"
+#include "test_support.h"
 
 namespace tbv {
 namespace {
@@ -163,6 +165,47 @@ TEST(DracoMesh, CorruptOrForeignBytesAreErrors) {
       EXPECT_TRUE(has_valid_indices(mesh));
     } catch (const Error&) {
     }
+  }
+}
+
+TEST(DracoMesh, HeaderCountsAreBoundedByTheFileSizeBeforeDecoding) {
+  // Both methods decode through the bound (the counts the writer puts in the header pass it).
+  for (const DracoMethod method : {DracoMethod::edgebreaker, DracoMethod::sequential}) {
+    DracoOptions options;
+    options.method = method;
+    const TriangleMesh mesh = random_mesh(30, 3);
+    const std::string bytes = encode_draco_mesh(mesh, options, "m").bytes;
+    // The header is read where the bitstream puts the counts: they are the mesh's own.
+    const auto [first, second] = draco_header_counts(bytes, "m.drc");
+    if (method == DracoMethod::edgebreaker) {
+      EXPECT_EQ(first, mesh.vertices.size());
+      EXPECT_EQ(second, mesh.triangles.size());
+    } else {
+      EXPECT_EQ(first, mesh.triangles.size());
+      EXPECT_EQ(second, mesh.vertices.size());
+    }
+    EXPECT_EQ(decode_draco_mesh(bytes, "m.drc").triangles.size(), mesh.triangles.size()) << to_string(method);
+  }
+  // The fuzzer's decompression bomb: 101 bytes whose header makes libdraco allocate 3.4 GB.
+  const std::string bomb = read_file(testing::source_dir() / "tests" / "fuzz" / "corpus" / "draco_mesh" /
+                                     "oom-cf8006dbc9267bae0c92f02c65583b8a377f69af");
+  ASSERT_EQ(bomb.size(), 101u);
+  try {
+    decode_draco_mesh(bomb, "bomb.drc");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_EQ(e.where(), "bomb.drc");
+  }
+  // The same shape in a 2.2 edgebreaker header: 2^31 faces declared in a 40-byte file.
+  std::string forged = encode_draco_mesh(random_mesh(4, 1), DracoOptions{}, "m").bytes.substr(0, 12);
+  forged += std::string("\x10\x80\x80\x80\x80\x08", 6) + std::string(22, '\0');
+  try {
+    decode_draco_mesh(forged, "forged.drc");
+    FAIL() << "no error";
+  } catch (const Error& e) {
+    EXPECT_NE(std::string(e.what()).find("declares 2147483648 vertices/faces in a 40-byte file"),
+              std::string::npos)
+        << e.what();
   }
 }
 
