@@ -21,17 +21,13 @@
 #include "log/calibration.h"
 #include "perturb/frame_perturber.h"
 #include "perturb/perturb_options.h"
-#include "render/rasterize_stage.h"
+#include "render/stage_support.h"
 
 namespace tbv {
 namespace {
 
 using nlohmann::json;
 using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
 
 constexpr const char* kNotVisible = "not visible in the ego-view";
 
@@ -134,192 +130,284 @@ void EgoViewStage::add_options(CLI::App& app) {
                "Also write preview/<ts>.jpg per frame: camera image | ego map | blend, at half size");
 }
 
-StageOutcome EgoViewStage::run(const StageContext& context) {
-  const MapStageInputs in = load_map_stage_inputs(context);
-  const IngestShard& shard = in.shard;
-  const EgoViewOptions options = EgoViewOptions::from_config(context.config);
-  const BadImagePolicy bad_images = bad_image_policy(context.config);
-  const EgoViewRenderer renderer(options);
-  const PerturbOptions perturb_options = PerturbOptions::from_config(context.config);
-  const double lane_range = context.config.get_or<double>("bev.half_extent_m", 20.0);
-  const LocalMapOptions local_options = perturb_local_map_options(lane_range, perturb_options);
-  const std::string perturb_hash = context.config.hash_of({"perturb"});
+namespace {
 
-  StageOutcome outcome;
-  outcome.inputs = in.inputs;
-  GroundRaster ground;
-  const bool has_ground = !shard.files.ground_height.empty() && !shard.files.sim2.empty();
-  if (has_ground) {
-    const fs::path npy = context.log_dir / shard.files.ground_height,
-                   sim2 = context.log_dir / shard.files.sim2;
-    ground = GroundRaster::load(npy, sim2);
-    outcome.inputs.push_back(digest_file(npy, context.log_dir));
-    outcome.inputs.push_back(digest_file(sim2, context.log_dir));
+/// What the stage reads before its first frame: the map, the options of the ego-view and of the
+/// changes it gates, the ground raster and the log's annotations. Built in place (not movable):
+/// `annotated` points into `annotations`.
+struct EgoViewInputs {
+  /// Reads the upstream ingest shard and the log's inputs; appends the digests of the files it
+  /// reads to `inputs`.
+  EgoViewInputs(const StageContext& context, std::vector<FileDigest>& inputs)
+      : map(load_map_stage_inputs(context)),
+        options(EgoViewOptions::from_config(context.config)),
+        bad_images(bad_image_policy(context.config)),
+        perturb_options(PerturbOptions::from_config(context.config)),
+        local_options(perturb_local_map_options(context.config.get_or<double>("bev.half_extent_m", 20.0),
+                                                perturb_options)),
+        perturb_hash(context.config.hash_of({"perturb"})) {
+    inputs = map.inputs;
+    ground = load_shard_ground_raster(context, map.shard, inputs);
+    const std::string annotation_path = context.config.get_or<std::string>("labels.annotations", "");
+    if (!annotation_path.empty()) {
+      const fs::path file = fs::absolute(annotation_path);
+      annotations = load_annotations(file);
+      inputs.push_back(digest_file(file, file.parent_path()));
+      annotated = annotations.find(map.shard.log_id);
+      if (annotated == nullptr)
+        spdlog::warn("{}: {}: does not list this log: no real-change labels for it", map.shard.log_id,
+                     file.string());
+    }
+    rule = label_rule_of(context.config);
   }
-  const GroundRaster* ground_ptr = has_ground ? &ground : nullptr;
+  EgoViewInputs(const EgoViewInputs&) = delete;
+  EgoViewInputs& operator=(const EgoViewInputs&) = delete;
 
+  const GroundRaster* ground_raster() const { return ground ? &*ground : nullptr; }
+
+  MapStageInputs map;
+  EgoViewOptions options;
+  BadImagePolicy bad_images;
+  PerturbOptions perturb_options;
+  LocalMapOptions local_options;
+  std::string perturb_hash;
+  std::optional<GroundRaster> ground;
   AnnotationSet annotations;
-  const AnnotatedLog* annotated = nullptr;
-  const std::string annotation_path = context.config.get_or<std::string>("labels.annotations", "");
-  if (!annotation_path.empty()) {
-    const fs::path file = fs::absolute(annotation_path);
-    annotations = load_annotations(file);
-    outcome.inputs.push_back(digest_file(file, file.parent_path()));
-    annotated = annotations.find(shard.log_id);
-    if (annotated == nullptr)
-      spdlog::warn("{}: {}: does not list this log: no real-change labels for it", shard.log_id,
-                   file.string());
+  const AnnotatedLog* annotated = nullptr;  // this log's annotations, null when not annotated
+  LabelRule rule;
+};
+
+/// The ego-view of one frame at a time (called from many threads at once: nothing in it changes
+/// after construction): the positive, the gated negatives with their sidecars, the copy of the
+/// camera image, and the frame's entries of frames.json and labels.json.
+class EgoFrameWork {
+ public:
+  EgoFrameWork(const StageContext& context, const EgoViewInputs& in, const PinholeCamera& camera,
+               bool preview)
+      : context_(context), in_(in), camera_(camera), preview_(preview), renderer_(in.options) {}
+
+  FrameResult operator()(const ShardFrame& frame) const {
+    FrameResult r;
+    const std::int64_t ts = frame.timestamp_ns;
+    r.frame = {{"timestamp_ns", ts}};
+    const EgoFrameInputs fin = load_ego_frame(in_.map.shard, frame, camera_, context_.log_dir, &r.inputs);
+    if (!fin.skip_reason.empty()) {
+      r.frame["status"] = "skipped";
+      r.frame["reason"] = fin.skip_reason;
+      return r;
+    }
+    std::string jpeg;
+    cv::Mat checked;
+    if (!read_camera_image(*fin.image, jpeg, checked, r)) return r;
+
+    const EgoViewScene scene{camera_, fin.city_SE3_ego_image, in_.ground_raster(), &fin.depth};
+    const Eigen::Vector2d ego = fin.city_SE3_ego_image.translation().head<2>();
+    const LocalMap base = LocalMap::build(in_.map.map, ego, in_.local_options, &in_.map.index);
+    const auto start = Clock::now();
+    EgoRenderStats stats;
+    const EgoRendering positive = renderer_.render_base(base, scene, &stats);
+    r.render_ms += ms_since(start);
+    ++r.maps;
+    image::write_png(context_.staging_dir / frame_file_name(ts, ".ego_map.png"), positive.image);
+    write_file_atomic(context_.staging_dir / frame_file_name(ts, ".ego_sensor.jpg"), jpeg);
+    if (preview_) write_preview(context_.staging_dir, ts, checked, positive.image);
+
+    json changes = write_gated_changes(base, positive, scene, *fin.image, ts, ego, r);
+    r.rendered = true;
+    record_frame(fin, ego, stats, std::move(changes), r);
+    if (in_.annotated != nullptr)
+      r.labels = labels_entry(in_.annotated, in_.map.shard, frame, fin, camera_, scene, in_.options,
+                              in_.ground_raster(), in_.rule);
+    return r;
   }
-  const LabelRule rule = label_rule_of(context.config);
 
-  if (preview_) fs::create_directories(context.staging_dir / "preview");
-  std::vector<FrameResult> results(shard.frames.size());
-  const bool have_camera = shard.cameras_present && shard.calibration.find_camera(options.camera) != nullptr;
-  if (have_camera) {
-    const PinholeCamera camera = shard.camera(options.camera);
-    const cv::Size calibrated_size(camera.width(), camera.height());
-    oneapi::tbb::parallel_for(std::size_t{0}, shard.frames.size(), [&](std::size_t i) {
-      const ShardFrame& frame = shard.frames[i];
-      FrameResult& r = results[i];
-      const std::int64_t ts = frame.timestamp_ns;
-      r.frame = {{"timestamp_ns", ts}};
-      const EgoFrameInputs fin = load_ego_frame(shard, frame, camera, context.log_dir, &r.inputs);
-      if (!fin.skip_reason.empty()) {
-        r.frame["status"] = "skipped";
-        r.frame["reason"] = fin.skip_reason;
-        return;
-      }
-      // The camera image is checked before anything is rendered from it (and before it is copied
-      // as <ts>.ego_sensor.jpg): complete data, the calibrated size. Decoded at 1/8 (the whole
-      // entropy-coded stream is still read) unless the preview needs it at 1/2.
-      const fs::path image_path = context.log_dir / fin.image->path;
-      const std::string jpeg = read_file(image_path);
-      r.inputs.push_back({fin.image->path, sha256_hex(jpeg), static_cast<std::uint64_t>(jpeg.size())});
-      cv::Mat checked;
-      try {
-        checked =
-            image::decode_camera_jpeg(jpeg, image_path.string(), calibrated_size, false, preview_ ? 2 : 8);
-      } catch (const Error& e) {
-        r.frame["status"] = "skipped";
-        r.frame["reason"] = "bad camera image: " + e.problem();
-        r.frame["image"] = fin.image->path;
-        r.bad_image = e;
-        return;
-      }
-      const EgoViewScene scene{camera, fin.city_SE3_ego_image, ground_ptr, &fin.depth};
-      const Eigen::Vector2d ego = fin.city_SE3_ego_image.translation().head<2>();
-      const LocalMap base = LocalMap::build(in.map, ego, local_options, &in.index);
+ private:
+  /// Reads the camera image and checks it before anything is rendered from it (and before it is
+  /// copied as <ts>.ego_sensor.jpg): complete data, the calibrated size. Decoded at 1/8 (the
+  /// whole entropy-coded stream is still read) unless the preview needs it at 1/2. False when
+  /// the image is bad: the frame is skipped and the image kept for images.bad_image.
+  bool read_camera_image(const ShardImage& image, std::string& jpeg, cv::Mat& decoded, FrameResult& r) const {
+    const fs::path image_path = context_.log_dir / image.path;
+    jpeg = read_file(image_path);
+    r.inputs.push_back({image.path, sha256_hex(jpeg), static_cast<std::uint64_t>(jpeg.size())});
+    try {
+      decoded = image::decode_camera_jpeg(
+          jpeg, image_path.string(), cv::Size(camera_.width(), camera_.height()), false, preview_ ? 2 : 8);
+    } catch (const Error& e) {
+      r.frame["status"] = "skipped";
+      r.frame["reason"] = "bad camera image: " + e.problem();
+      r.frame["image"] = image.path;
+      r.bad_image = e;
+      return false;
+    }
+    return true;
+  }
 
-      auto start = Clock::now();
-      EgoRenderStats stats;
-      const EgoRendering positive_rendering = renderer.render_base(base, scene, &stats);
-      const cv::Mat& positive = positive_rendering.image;
-      r.render_ms += ms_since(start);
-      ++r.maps;
-      image::write_png(context.staging_dir / frame_file_name(ts, ".ego_map.png"), positive);
-      write_file_atomic(context.staging_dir / frame_file_name(ts, ".ego_sensor.jpg"), jpeg);
-      if (preview_) write_preview(context.staging_dir, ts, checked, positive);
-
-      json changes = json::object();
-      for (const Perturbation& p : perturb_frame(base, perturb_options, context.log_id, ts, perturb_hash)) {
-        const std::string stem = fmt::format("{}.{}", ts, to_string(p.type));
-        json sidecar = sidecar_json(p, context.log_id, ts, ego);
-        json ego_block = {{"camera", camera.name()}, {"camera_timestamp_ns", fin.image->timestamp_ns}};
-        Perturbation summary;
-        summary.type = p.type;
-        summary.ok = p.ok;
-        summary.reason = p.reason;
-        if (p.ok) {
-          const GateResult gate = sample_visibility(changed_geometry(p, base), scene, options);
-          ego_block["gate"] = gate.to_json();
-          if (gate.visible) {
-            start = Clock::now();
-            const cv::Mat negative = renderer.render_variant(positive_rendering, p.map, scene);
-            r.render_ms += ms_since(start);
-            ++r.maps;
-            image::write_png(context.staging_dir / (stem + ".ego_map.png"), negative);
-          } else {
-            summary.ok = false;
-            summary.reason = kNotVisible;
-          }
+  /// The frame's six changes (tbv-perturb's, from the same seed): each possible one is rendered
+  /// only when the ego-view gate sees it, else it becomes impossible ("not visible"). Writes the
+  /// negatives and every sidecar; returns frames.json's "changes" (change -> ok or the reason).
+  json write_gated_changes(const LocalMap& base, const EgoRendering& positive, const EgoViewScene& scene,
+                           const ShardImage& image, std::int64_t ts, const Eigen::Vector2d& ego,
+                           FrameResult& r) const {
+    json changes = json::object();
+    for (const Perturbation& p :
+         perturb_frame(base, in_.perturb_options, context_.log_id, ts, in_.perturb_hash)) {
+      const std::string stem = fmt::format("{}.{}", ts, to_string(p.type));
+      json sidecar = sidecar_json(p, context_.log_id, ts, ego);
+      json ego_block = {{"camera", camera_.name()}, {"camera_timestamp_ns", image.timestamp_ns}};
+      Perturbation summary;
+      summary.type = p.type;
+      summary.ok = p.ok;
+      summary.reason = p.reason;
+      if (p.ok) {
+        const GateResult gate = sample_visibility(changed_geometry(p, base), scene, in_.options);
+        ego_block["gate"] = gate.to_json();
+        if (gate.visible) {
+          const auto start = Clock::now();
+          const cv::Mat negative = renderer_.render_variant(positive, p.map, scene);
+          r.render_ms += ms_since(start);
+          ++r.maps;
+          image::write_png(context_.staging_dir / (stem + ".ego_map.png"), negative);
+        } else {
+          summary.ok = false;
+          summary.reason = kNotVisible;
         }
-        ego_block["status"] = summary.ok ? "ok" : "impossible";
-        ego_block["reason"] = summary.ok ? json(nullptr) : json(summary.reason);
-        sidecar["egoview"] = ego_block;
-        changes[std::string(to_string(p.type))] = summary.ok ? "ok" : summary.reason;
-        write_file_atomic(context.staging_dir / (stem + ".json"), sidecar.dump(2) + "\n");
-        r.gated.push_back(std::move(summary));
       }
-      r.rendered = true;
-      r.frame["status"] = "ok";
-      r.frame["camera_timestamp_ns"] = fin.image->timestamp_ns;
-      r.frame["camera_dt_ns"] = fin.image->dt_ns;
-      r.frame["image"] = fin.image->path;
-      r.frame["ego_xy"] = {ego.x(), ego.y()};
-      r.frame["depth"] = {{"projected_points", fin.depth.projected_points()},
-                          {"splatted_pixels", fin.depth.splatted_pixels()},
-                          {"supported_pixels", fin.depth.supported_pixels()}};
-      r.frame["positive_pixels"] = {{"drivable_area", stats.drivable_area_px},
-                                    {"lane_polygons", stats.lane_polygon_px},
-                                    {"lane_boundaries", stats.boundary_px},
-                                    {"crosswalks", stats.crosswalk_px}};
-      r.frame["changes"] = std::move(changes);
-      if (annotated != nullptr)
-        r.labels = labels_entry(annotated, shard, frame, fin, camera, scene, options, ground_ptr, rule);
-    });
-  } else {
+      ego_block["status"] = summary.ok ? "ok" : "impossible";
+      ego_block["reason"] = summary.ok ? json(nullptr) : json(summary.reason);
+      sidecar["egoview"] = ego_block;
+      changes[std::string(to_string(p.type))] = summary.ok ? "ok" : summary.reason;
+      write_file_atomic(context_.staging_dir / (stem + ".json"), sidecar.dump(2) + "\n");
+      r.gated.push_back(std::move(summary));
+    }
+    return changes;
+  }
+
+  /// The rendered frame's entry of frames.json.
+  static void record_frame(const EgoFrameInputs& fin, const Eigen::Vector2d& ego, const EgoRenderStats& stats,
+                           json changes, FrameResult& r) {
+    r.frame["status"] = "ok";
+    r.frame["camera_timestamp_ns"] = fin.image->timestamp_ns;
+    r.frame["camera_dt_ns"] = fin.image->dt_ns;
+    r.frame["image"] = fin.image->path;
+    r.frame["ego_xy"] = {ego.x(), ego.y()};
+    r.frame["depth"] = {{"projected_points", fin.depth.projected_points()},
+                        {"splatted_pixels", fin.depth.splatted_pixels()},
+                        {"supported_pixels", fin.depth.supported_pixels()}};
+    r.frame["positive_pixels"] = {{"drivable_area", stats.drivable_area_px},
+                                  {"lane_polygons", stats.lane_polygon_px},
+                                  {"lane_boundaries", stats.boundary_px},
+                                  {"crosswalks", stats.crosswalk_px}};
+    r.frame["changes"] = std::move(changes);
+  }
+
+  const StageContext& context_;
+  const EgoViewInputs& in_;
+  const PinholeCamera camera_;
+  const bool preview_;
+  const EgoViewRenderer renderer_;
+};
+
+/// Every frame's result, in frame order. A log without the configured camera has every frame
+/// skipped, with the reason.
+std::vector<FrameResult> render_frames(const StageContext& context, const EgoViewInputs& in, bool preview) {
+  const IngestShard& shard = in.map.shard;
+  std::vector<FrameResult> results(shard.frames.size());
+  if (!shard.cameras_present || shard.calibration.find_camera(in.options.camera) == nullptr) {
     for (std::size_t i = 0; i < shard.frames.size(); ++i)
       results[i].frame = {{"timestamp_ns", shard.frames[i].timestamp_ns},
                           {"status", "skipped"},
-                          {"reason", fmt::format("the log has no {} images", options.camera)}};
+                          {"reason", fmt::format("the log has no {} images", in.options.camera)}};
+    return results;
   }
+  const EgoFrameWork work(context, in, shard.camera(in.options.camera), preview);
+  oneapi::tbb::parallel_for(std::size_t{0}, shard.frames.size(),
+                            [&](std::size_t i) { results[i] = work(shard.frames[i]); });
+  return results;
+}
 
-  // A bad image fails the log (the first by frame order, so the record does not depend on
-  // thread timing) or, under images.bad_image: skip, leaves its frame out, counted.
-  SkippedImages skipped_images;
+/// A bad image fails the log (the first by frame order, so the record does not depend on
+/// thread timing) or, under images.bad_image: skip, leaves its frame out, counted in `skipped`.
+void apply_bad_image_policy(const StageContext& context, BadImagePolicy policy,
+                            const std::vector<FrameResult>& results, SkippedImages& skipped) {
   for (const FrameResult& r : results) {
     if (!r.bad_image) continue;
-    if (bad_images == BadImagePolicy::FailLog) throw *r.bad_image;
+    if (policy == BadImagePolicy::FailLog) throw *r.bad_image;
     spdlog::warn("{}: {}: frame left out (images.bad_image: skip)", context.log_id, r.bad_image->what());
-    skipped_images.add(r.frame.value("image", std::string()), r.bad_image->problem());
+    skipped.add(r.frame.value("image", std::string()), r.bad_image->problem());
   }
+}
 
+/// The frames' results merged in frame order.
+struct EgoViewTotals {
   PerturbYields yields;
   json frames = json::array(), labels = json::array();
   int rendered = 0, maps = 0;
   double render_ms = 0.0;
+};
+
+/// Merges the results (their input digests into `inputs`, in frame order).
+EgoViewTotals merge_frames(std::vector<FrameResult>& results, std::vector<FileDigest>& inputs) {
+  EgoViewTotals totals;
   for (FrameResult& r : results) {
-    frames.push_back(std::move(r.frame));
-    if (!r.labels.is_null()) labels.push_back(std::move(r.labels));
-    for (FileDigest& d : r.inputs) outcome.inputs.push_back(std::move(d));
+    totals.frames.push_back(std::move(r.frame));
+    if (!r.labels.is_null()) totals.labels.push_back(std::move(r.labels));
+    for (FileDigest& d : r.inputs) inputs.push_back(std::move(d));
     if (!r.rendered) continue;
-    yields.add_frame(r.gated);
-    ++rendered;
-    maps += r.maps;
-    render_ms += r.render_ms;
+    totals.yields.add_frame(r.gated);
+    ++totals.rendered;
+    totals.maps += r.maps;
+    totals.render_ms += r.render_ms;
   }
-  write_file_atomic(context.staging_dir / "yields.json", yields.to_json(context.log_id).dump(2) + "\n");
+  return totals;
+}
+
+/// yields.json, frames.json and, when the log is annotated, labels.json.
+void write_log_files(const StageContext& context, const EgoViewInputs& in, EgoViewTotals& totals) {
+  write_file_atomic(context.staging_dir / "yields.json",
+                    totals.yields.to_json(context.log_id).dump(2) + "\n");
   write_file_atomic(context.staging_dir / "frames.json", json{{"format", "tbvgen.egoview_frames/1"},
                                                               {"log_id", context.log_id},
-                                                              {"camera", options.camera},
-                                                              {"frames", std::move(frames)}}
+                                                              {"camera", in.options.camera},
+                                                              {"frames", std::move(totals.frames)}}
                                                                  .dump(2) +
                                                              "\n");
-  const bool labelled = annotated != nullptr;
-  if (labelled)
-    write_file_atomic(
-        context.staging_dir / "labels.json",
-        json{{"format", "tbvgen.egoview_labels/2"}, {"log_id", context.log_id}, {"frames", std::move(labels)}}
-                .dump(2) +
-            "\n");
-  if (rendered > 0)
-    spdlog::info("{}: ego-view yields over {} frames\n{}", context.log_id, yields.frames(), yields.table());
-  outcome.summary = yields.summary_json();
-  outcome.summary["frames_skipped"] = static_cast<int>(shard.frames.size()) - rendered;
-  outcome.summary["labels"] = labelled;
+  if (in.annotated != nullptr)
+    write_file_atomic(context.staging_dir / "labels.json", json{{"format", "tbvgen.egoview_labels/2"},
+                                                                {"log_id", context.log_id},
+                                                                {"frames", std::move(totals.labels)}}
+                                                                   .dump(2) +
+                                                               "\n");
+}
+
+/// The record's summary (the yields, skipped frames and images) and the summary line.
+void summarise(const StageContext& context, const EgoViewInputs& in, const EgoViewTotals& totals,
+               const SkippedImages& skipped_images, StageOutcome& outcome) {
+  const std::size_t frames = in.map.shard.frames.size();
+  if (totals.rendered > 0)
+    spdlog::info("{}: ego-view yields over {} frames\n{}", context.log_id, totals.yields.frames(),
+                 totals.yields.table());
+  outcome.summary = totals.yields.summary_json();
+  outcome.summary["frames_skipped"] = static_cast<int>(frames) - totals.rendered;
+  outcome.summary["labels"] = in.annotated != nullptr;
   skipped_images.add_to_summary(outcome.summary);
-  outcome.summary_line = fmt::format("{} of {} frames rendered, {} ego maps, {:.1f} ms per ego map", rendered,
-                                     shard.frames.size(), maps, maps == 0 ? 0.0 : render_ms / maps);
+  outcome.summary_line =
+      fmt::format("{} of {} frames rendered, {} ego maps, {:.1f} ms per ego map", totals.rendered, frames,
+                  totals.maps, totals.maps == 0 ? 0.0 : totals.render_ms / totals.maps);
+}
+
+}  // namespace
+
+StageOutcome EgoViewStage::run(const StageContext& context) {
+  StageOutcome outcome;
+  const EgoViewInputs in(context, outcome.inputs);
+  if (preview_) fs::create_directories(context.staging_dir / "preview");
+  std::vector<FrameResult> results = render_frames(context, in, preview_);
+  SkippedImages skipped_images;
+  apply_bad_image_policy(context, in.bad_images, results, skipped_images);
+  EgoViewTotals totals = merge_frames(results, outcome.inputs);
+  write_log_files(context, in, totals);
+  summarise(context, in, totals, skipped_images, outcome);
   return outcome;
 }
 

@@ -31,6 +31,7 @@
 #include "ortho/hole_fill.h"
 #include "ortho/ortho_renderer.h"
 #include "render/bev_canvas.h"
+#include "render/stage_support.h"
 
 namespace tbv {
 namespace {
@@ -72,10 +73,6 @@ std::pair<double, double> ground_coverage(const GroundMeshHeights& heights, cons
       });
   return {static_cast<double>(n.ground) / static_cast<double>(n.samples),
           n.ground == 0 ? 0.0 : static_cast<double>(n.ground_valid) / static_cast<double>(n.ground)};
-}
-
-double ms_since(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
 }
 
 fs::path resolve_mask_dir(const Config& config, const std::string& mask_dir) {
@@ -228,201 +225,298 @@ void OrthoStage::add_options(CLI::App& app) {
       "Also write preview/<ts>.png: sensor | map | 50% blend (needs rasterize), else sensor | valid mask");
 }
 
-StageOutcome OrthoStage::run(const StageContext& context) {
-  const IngestShard shard = load_ingest_shard(context.stage_dir("ingest"));
-  TBV_CHECK(shard.cameras_present, context.log_id,
+namespace {
+
+/// What the stage reads before its first cast: the ingest shard, the ground mesh, the ground
+/// raster of the ground filter and the ego masks.
+struct OrthoInputs {
+  IngestShard shard;
+  OrthoOptions options;
+  BevCanvasSpec spec;
+  double cell_m = 0.0;
+  TriangleMesh mesh;
+  std::optional<GroundRaster> ground;
+  std::map<std::string, EgoMaskPolygon> masks;
+};
+
+/// Reads the upstream outputs (ingest, groundmesh) and the log's own inputs; appends the digests
+/// of the log files it reads to `inputs`.
+OrthoInputs load_ortho_inputs(const StageContext& context, std::vector<FileDigest>& inputs) {
+  OrthoInputs in;
+  in.shard = load_ingest_shard(context.stage_dir("ingest"));
+  TBV_CHECK(in.shard.cameras_present, context.log_id,
             "the log has no camera images (cameras_present: false in log.json): nothing to render");
-  const OrthoOptions options = OrthoOptions::from_config(context.config);
-  BevCanvasSpec spec = BevCanvasSpec::from_config(context.config);
-  spec.centre_rule = CentreRule::Snapped;
-
-  StageOutcome outcome;
+  in.options = OrthoOptions::from_config(context.config);
+  in.spec = BevCanvasSpec::from_config(context.config);
+  // Every frame on one lattice of pixel centres, whatever bev.centre_rule says (docs/stages/ortho.md).
+  in.spec.centre_rule = CentreRule::Snapped;
   const fs::path groundmesh_dir = context.stage_dir("groundmesh");
-  const double cell_m = mesh_cell_m(groundmesh_dir);
-  const TriangleMesh mesh = load_ground_mesh(groundmesh_dir / "mesh.drc", cell_m);
-  const GroundMeshHeights mesh_heights(mesh, cell_m);
-  std::optional<GroundRaster> raster;
-  if (options.ground_filter && !shard.files.ground_height.empty() && !shard.files.sim2.empty()) {
-    const fs::path npy = context.log_dir / shard.files.ground_height,
-                   sim2 = context.log_dir / shard.files.sim2;
-    raster = GroundRaster::load(npy, sim2);
-    outcome.inputs.push_back(digest_file(npy, context.log_dir));
-    outcome.inputs.push_back(digest_file(sim2, context.log_dir));
-  } else if (options.ground_filter) {
-    spdlog::warn("{}: no ground raster in the shard: the ground filter is off", context.log_id);
+  in.cell_m = mesh_cell_m(groundmesh_dir);
+  in.mesh = load_ground_mesh(groundmesh_dir / "mesh.drc", in.cell_m);
+  if (in.options.ground_filter) {
+    in.ground = load_shard_ground_raster(context, in.shard, inputs);
+    if (!in.ground)
+      spdlog::warn("{}: no ground raster in the shard: the ground filter is off", context.log_id);
   }
-  const fs::path mask_dir = resolve_mask_dir(context.config, options.mask_dir);
-  CameraSetups setups(shard, options, spec.resolution_m_per_px,
-                      load_ego_masks(mask_dir, shard.required_cameras));
+  in.masks = load_ego_masks(resolve_mask_dir(context.config, in.options.mask_dir), in.shard.required_cameras);
+  return in;
+}
 
-  OrthoImageRenderer renderer(mesh, options, spec, raster ? &*raster : nullptr);
-  if (preview_) fs::create_directories(context.staging_dir / "preview");
-  std::map<std::size_t, const ShardFrame*> frame_of_sweep;
-  for (const ShardFrame& f : shard.frames) frame_of_sweep[f.sweep_index] = &f;
+/// A camera's image of a cast, its file present.
+struct CastImage {
+  std::string camera;
+  ShardImage image;
+};
 
-  Progress progress(fmt::format("ortho {}", context.log_id), shard.frames.size());
-  json frames = json::array();
-  std::uint32_t casts = 0;
-  std::size_t images_used = 0, images_missing = 0;
-  const BadImagePolicy bad_images = bad_image_policy(context.config);
-  SkippedImages skipped_images;
-  double coverage_sum = 0.0;
-  double encode_ms = 0.0;  // written by the encoder task only; read after its last wait()
-  oneapi::tbb::task_group encoder;
-  for (std::size_t si = 0; si < shard.sweeps.size(); ++si) {
-    const ShardSweep& sweep = shard.sweeps[si];
-    if (!sweep.is_cast) continue;
-    ++casts;
-    // Decode this cast's images in parallel (one image per task), then cast them in camera order.
-    std::vector<std::pair<std::string, ShardImage>> wanted;
+/// A cast's images as read and decoded: per image its header size and pixels, or why it is bad.
+struct DecodedCast {
+  std::vector<cv::Size> sizes;
+  std::vector<cv::Mat> images;
+  std::vector<std::optional<Error>> bad;
+};
+
+/// The casts of one log in sweep order: the renderer's ring buffers, the frame whose files are
+/// being encoded, and the counts for frames.json and the summary.
+class OrthoCasts {
+ public:
+  OrthoCasts(const StageContext& context, const OrthoInputs& in, bool preview,
+             std::vector<FileDigest>& inputs)
+      : context_(context),
+        in_(in),
+        preview_(preview),
+        inputs_(inputs),
+        mesh_heights_(in.mesh, in.cell_m),
+        setups_(in.shard, in.options, in.spec.resolution_m_per_px, in.masks),
+        renderer_(in.mesh, in.options, in.spec, in.ground ? &*in.ground : nullptr),
+        progress_(fmt::format("ortho {}", context.log_id), in.shard.frames.size()),
+        bad_images_(bad_image_policy(context.config)) {
+    for (const ShardFrame& f : in.shard.frames) frame_of_sweep_[f.sweep_index] = &f;
+  }
+
+  /// One cast: its images into the ring buffers, then the frame of this sweep if it is one.
+  void cast(std::size_t sweep_index) {
+    ++casts_;
+    buffer_images(present_images(in_.shard.sweeps[sweep_index]));
+    const auto frame = frame_of_sweep_.find(sweep_index);
+    if (frame != frame_of_sweep_.end()) render_frame(*frame->second);
+  }
+
+  /// Waits for the last frame's files.
+  void finish() {
+    encoder_.wait();
+    renderer_.times().encode_ms += encode_ms_;
+  }
+
+  /// frames.json, with the casting range (null = no cut) and the gap filling the frames were made with.
+  void write_frames_json() const {
+    const OrthoOptions& options = in_.options;
+    json doc = {{"format", kOrthoFramesFormat},
+                {"log_id", context_.log_id},
+                {"mode", to_string(options.mode)},
+                {"output_format", options.output_format},
+                {"canvas",
+                 {{"size_px", BevCanvas(Eigen::Vector2d::Zero(), in_.spec).size_px()},
+                  {"resolution_m_per_px", in_.spec.resolution_m_per_px},
+                  {"half_extent_m", in_.spec.half_extent_m}}},
+                {"casts", casts_},
+                {"images_used", images_used_},
+                {"images_missing", images_missing_},
+                {"images_bad", skipped_images_.count()},
+                {"frames", frames_}};
+    doc["max_range_m"] = std::isfinite(options.max_range_m) ? json(options.max_range_m) : json(nullptr);
+    doc["fill"] = to_string(options.fill);
+    write_file_atomic(context_.staging_dir / kOrthoFramesFile, doc.dump(2) + "\n");
+  }
+
+  /// The record's summary and the summary line (coverage, and the phase times per frame).
+  void summarise(StageOutcome& outcome) {
+    const double n = std::max<double>(1.0, static_cast<double>(frames_.size()));
+    const PhaseTimes& t = renderer_.times();
+    const CastStats& cs = renderer_.cast_stats();
+    outcome.summary = {{"frames", frames_.size()},
+                       {"casts", casts_},
+                       {"images", images_used_},
+                       {"images_missing", images_missing_},
+                       {"mode", to_string(in_.options.mode)},
+                       {"mean_valid_fraction", coverage_sum_ / n},
+                       {"rays", cs.rays},
+                       {"ground_hits", cs.hits}};
+    skipped_images_.add_to_summary(outcome.summary);
+    outcome.summary_line = fmt::format(
+        "{} frames from {} casts ({} images), mean coverage {:.1f}%; per frame: decode {:.0f} ms, cast "
+        "{:.0f} "
+        "ms, aggregate {:.0f} ms, fill {:.0f} ms, encode {:.0f} ms",
+        frames_.size(), casts_, images_used_, 100.0 * coverage_sum_ / n, t.decode_ms / n, t.cast_ms / n,
+        t.aggregate_ms / n, t.fill_ms / n, t.encode_ms / n);
+  }
+
+ private:
+  /// The sweep's images whose files exist (a missing one is counted and skipped), in ring-camera
+  /// order: the order they are cast in.
+  std::vector<CastImage> present_images(const ShardSweep& sweep) {
+    std::vector<CastImage> present;
     for (const auto& [camera, image] : sweep.images) {
       if (!image) continue;
-      if (!fs::exists(context.log_dir / image->path)) {
-        spdlog::warn("{}: {} is missing: camera skipped for this sweep", context.log_id, image->path);
-        ++images_missing;
+      if (!fs::exists(context_.log_dir / image->path)) {
+        spdlog::warn("{}: {} is missing: camera skipped for this sweep", context_.log_id, image->path);
+        ++images_missing_;
         continue;
       }
-      wanted.emplace_back(camera, *image);
+      present.push_back({camera, *image});
     }
-    std::sort(wanted.begin(), wanted.end(), [&](const auto& a, const auto& b) {
-      return camera_order_index(a.first, shard.required_cameras) <
-             camera_order_index(b.first, shard.required_cameras);
+    const auto& cameras = in_.shard.required_cameras;
+    std::sort(present.begin(), present.end(), [&](const CastImage& a, const CastImage& b) {
+      return camera_order_index(a.camera, cameras) < camera_order_index(b.camera, cameras);
     });
-    // Every image is checked completely (image::decode_camera_jpeg); one that fails fails the
-    // log, or under images.bad_image: skip is left out of the ring buffer and counted.
-    std::vector<std::string> bytes(wanted.size());
-    std::vector<cv::Size> sizes(wanted.size());
-    std::vector<cv::Size> calibrated(wanted.size());
-    std::vector<std::optional<Error>> bad(wanted.size());
-    for (std::size_t k = 0; k < wanted.size(); ++k) {
-      const fs::path path = context.log_dir / wanted[k].second.path;
+    return present;
+  }
+
+  /// Reads the images and decodes them in parallel (one image per task). Every image is checked
+  /// completely (image::decode_camera_jpeg); one that fails is marked bad, not thrown, so that
+  /// buffer_images applies images.bad_image in camera order.
+  DecodedCast decode(const std::vector<CastImage>& images) {
+    const std::size_t count = images.size();
+    DecodedCast out{std::vector<cv::Size>(count), std::vector<cv::Mat>(count),
+                    std::vector<std::optional<Error>>(count)};
+    std::vector<std::string> bytes(count);
+    std::vector<cv::Size> calibrated(count);
+    for (std::size_t k = 0; k < count; ++k) {
+      const fs::path path = context_.log_dir / images[k].image.path;
       bytes[k] = read_file(path);
-      outcome.inputs.push_back(digest_file(path, context.log_dir));
-      const PinholeCamera camera = shard.camera(wanted[k].first);
+      inputs_.push_back(digest_file(path, context_.log_dir));
+      const PinholeCamera camera = in_.shard.camera(images[k].camera);
       calibrated[k] = cv::Size(camera.width(), camera.height());
       try {
-        sizes[k] = image::check_camera_jpeg_header(bytes[k], path.string(), calibrated[k], true);
+        out.sizes[k] = image::check_camera_jpeg_header(bytes[k], path.string(), calibrated[k], true);
       } catch (const Error& e) {
-        bad[k] = e;
+        out.bad[k] = e;
       }
     }
-    std::vector<int> scales(wanted.size(), 1);
-    for (std::size_t k = 0; k < wanted.size(); ++k)
-      if (!bad[k]) scales[k] = setups.get(wanted[k].first, sizes[k]).scale;
-    std::vector<cv::Mat> decoded(wanted.size());
+    std::vector<int> scales(count, 1);
+    for (std::size_t k = 0; k < count; ++k)
+      if (!out.bad[k]) scales[k] = setups_.get(images[k].camera, out.sizes[k]).scale;
     const auto decode_start = std::chrono::steady_clock::now();
-    oneapi::tbb::parallel_for(std::size_t{0}, wanted.size(), [&](std::size_t k) {
-      if (bad[k]) return;
+    oneapi::tbb::parallel_for(std::size_t{0}, count, [&](std::size_t k) {
+      if (out.bad[k]) return;
       try {
-        decoded[k] = image::decode_camera_jpeg(bytes[k], (context.log_dir / wanted[k].second.path).string(),
-                                               calibrated[k], true, scales[k]);
+        out.images[k] = image::decode_camera_jpeg(
+            bytes[k], (context_.log_dir / images[k].image.path).string(), calibrated[k], true, scales[k]);
       } catch (const Error& e) {
-        bad[k] = e;
+        out.bad[k] = e;
       }
     });
-    renderer.times().decode_ms += ms_since(decode_start);
-    for (std::size_t k = 0; k < wanted.size(); ++k) {
-      if (bad[k]) {
-        if (bad_images == BadImagePolicy::FailLog) throw *bad[k];
-        spdlog::warn("{}: {}: image left out (images.bad_image: skip)", context.log_id, bad[k]->what());
-        skipped_images.add(wanted[k].second.path, bad[k]->problem());
+    renderer_.times().decode_ms += ms_since(decode_start);
+    return out;
+  }
+
+  /// Adds the cast's images to the ring buffers in camera order. A bad image fails the log, or
+  /// under images.bad_image: skip is left out of the ring buffer and counted.
+  void buffer_images(const std::vector<CastImage>& images) {
+    DecodedCast decoded = decode(images);
+    for (std::size_t k = 0; k < images.size(); ++k) {
+      if (decoded.bad[k]) {
+        if (bad_images_ == BadImagePolicy::FailLog) throw *decoded.bad[k];
+        spdlog::warn("{}: {}: image left out (images.bad_image: skip)", context_.log_id,
+                     decoded.bad[k]->what());
+        skipped_images_.add(images[k].image.path, decoded.bad[k]->problem());
         continue;
       }
-      const CameraSetup& setup = setups.decoded(wanted[k].first, sizes[k], decoded[k].size());
+      const CameraSetup& setup =
+          setups_.decoded(images[k].camera, decoded.sizes[k], decoded.images[k].size());
       CameraImage image;
       image.camera_index = setup.order;
-      image.sequence = casts;
-      image.timestamp_ns = wanted[k].second.timestamp_ns;
+      image.sequence = casts_;
+      image.timestamp_ns = images[k].image.timestamp_ns;
       image.camera = setup.camera;
-      image.city_SE3_ego = shard.city_SE3_ego(image.timestamp_ns);
-      image.rgb = std::move(decoded[k]);
+      image.city_SE3_ego = in_.shard.city_SE3_ego(image.timestamp_ns);
+      image.rgb = std::move(decoded.images[k]);
       image.mask = setup.mask;
-      renderer.add_image(std::move(image));
-      ++images_used;
+      renderer_.add_image(std::move(image));
+      ++images_used_;
     }
-    const auto frame_it = frame_of_sweep.find(si);
-    if (frame_it == frame_of_sweep.end()) continue;
-    const ShardFrame& frame = *frame_it->second;
-    const Eigen::Vector2d ego(frame.city_SE3_ego.tx, frame.city_SE3_ego.ty);
-    auto ortho = std::make_shared<const OrthoImage>(renderer.render(ego));
-    const std::string sensor_name = sensor_file_name(frame.timestamp_ns, options.output_format);
+  }
+
+  /// Renders the frame from the ring buffers, hands its files to the encoder and records its
+  /// coverage in frames.json.
+  void render_frame(const ShardFrame& frame) {
+    const Eigen::Vector2d ego = frame_ego_xy(frame);
+    auto ortho = std::make_shared<const OrthoImage>(renderer_.render(ego));
+    const std::string sensor_name = sensor_file_name(frame.timestamp_ns, in_.options.output_format);
     const std::string valid_name = fmt::format("{}.valid.png", frame.timestamp_ns);
-    // The frame's files are encoded and written while the next casts are made (one frame in
-    // flight): with two threads the encode is no serial tail. Nothing it writes is read back.
-    encoder.wait();
-    encoder.run([&context, &options, &encode_ms, preview = preview_, ortho, sensor_name, valid_name,
-                 ts = frame.timestamp_ns] {
+    encode(ortho, sensor_name, valid_name, frame.timestamp_ns);
+    const double total = static_cast<double>(ortho->rgb.total());
+    const auto [ground_fraction, valid_of_ground] =
+        ground_coverage(mesh_heights_, BevCanvas(ego, in_.spec), ortho->valid);
+    coverage_sum_ += ortho->valid_fraction();
+    frames_.push_back({{"index", frame.index},
+                       {"timestamp_ns", frame.timestamp_ns},
+                       {"sensor", sensor_name},
+                       {"valid", valid_name},
+                       {"casts_so_far", casts_},
+                       {"warmed_up", casts_ >= static_cast<std::uint32_t>(in_.shard.settings.warmup_casts)},
+                       {"images_in_buffer", renderer_.buffered_images()},
+                       {"observed_fraction", static_cast<double>(ortho->observed) / total},
+                       {"filled_fraction", static_cast<double>(ortho->filled) / total},
+                       {"valid_fraction", ortho->valid_fraction()},
+                       {"ground_fraction", ground_fraction},
+                       {"valid_of_ground_fraction", valid_of_ground}});
+    progress_.step(fmt::format("{:.1f}% observed, {:.1f}% filled, {:.1f}% of the ground",
+                               100.0 * ortho->observed / total, 100.0 * ortho->filled / total,
+                               100.0 * valid_of_ground));
+  }
+
+  /// Encodes and writes the frame's files while the next casts are made (one frame in flight):
+  /// with two threads the encode is no serial tail. Nothing it writes is read back.
+  void encode(std::shared_ptr<const OrthoImage> ortho, std::string sensor_name, std::string valid_name,
+              std::int64_t ts) {
+    encoder_.wait();
+    encoder_.run([this, ortho = std::move(ortho), sensor_name = std::move(sensor_name),
+                  valid_name = std::move(valid_name), ts] {
       const auto encode_start = std::chrono::steady_clock::now();
       oneapi::tbb::parallel_invoke(
           [&] {
-            if (options.output_format == "png")
-              image::write_png(context.staging_dir / sensor_name, ortho->rgb);
+            if (in_.options.output_format == "png")
+              image::write_png(context_.staging_dir / sensor_name, ortho->rgb);
             else
-              image::write_jpeg(context.staging_dir / sensor_name, ortho->rgb, options.jpeg_quality);
+              image::write_jpeg(context_.staging_dir / sensor_name, ortho->rgb, in_.options.jpeg_quality);
           },
-          [&] { image::write_png(context.staging_dir / valid_name, ortho->valid, 1); });
-      encode_ms += ms_since(encode_start);
-      if (preview) write_preview(context, ts, *ortho);
+          [&] { image::write_png(context_.staging_dir / valid_name, ortho->valid, 1); });
+      encode_ms_ += ms_since(encode_start);
+      if (preview_) write_preview(context_, ts, *ortho);
     });
-    const double total = static_cast<double>(ortho->rgb.total());
-    const auto [ground_fraction, valid_of_ground] =
-        ground_coverage(mesh_heights, BevCanvas(ego, spec), ortho->valid);
-    coverage_sum += ortho->valid_fraction();
-    frames.push_back({{"index", frame.index},
-                      {"timestamp_ns", frame.timestamp_ns},
-                      {"sensor", sensor_name},
-                      {"valid", valid_name},
-                      {"casts_so_far", casts},
-                      {"warmed_up", casts >= static_cast<std::uint32_t>(shard.settings.warmup_casts)},
-                      {"images_in_buffer", renderer.buffered_images()},
-                      {"observed_fraction", static_cast<double>(ortho->observed) / total},
-                      {"filled_fraction", static_cast<double>(ortho->filled) / total},
-                      {"valid_fraction", ortho->valid_fraction()},
-                      {"ground_fraction", ground_fraction},
-                      {"valid_of_ground_fraction", valid_of_ground}});
-    progress.step(fmt::format("{:.1f}% observed, {:.1f}% filled, {:.1f}% of the ground",
-                              100.0 * ortho->observed / total, 100.0 * ortho->filled / total,
-                              100.0 * valid_of_ground));
   }
-  encoder.wait();
-  renderer.times().encode_ms += encode_ms;
 
-  const CastStats& cs = renderer.cast_stats();
-  const json doc = {{"format", kOrthoFramesFormat},
-                    {"log_id", context.log_id},
-                    {"mode", to_string(options.mode)},
-                    {"output_format", options.output_format},
-                    {"canvas",
-                     {{"size_px", BevCanvas(Eigen::Vector2d::Zero(), spec).size_px()},
-                      {"resolution_m_per_px", spec.resolution_m_per_px},
-                      {"half_extent_m", spec.half_extent_m}}},
-                    {"casts", casts},
-                    {"images_used", images_used},
-                    {"images_missing", images_missing},
-                    {"images_bad", skipped_images.count()},
-                    {"frames", frames}};
-  // With the casting range (null = no cut) and the gap filling the frames were made with.
-  json written = doc;
-  written["max_range_m"] = std::isfinite(options.max_range_m) ? json(options.max_range_m) : json(nullptr);
-  written["fill"] = to_string(options.fill);
-  write_file_atomic(context.staging_dir / kOrthoFramesFile, written.dump(2) + "\n");
+  const StageContext& context_;
+  const OrthoInputs& in_;
+  const bool preview_;
+  std::vector<FileDigest>& inputs_;
+  const GroundMeshHeights mesh_heights_;
+  CameraSetups setups_;
+  OrthoImageRenderer renderer_;
+  Progress progress_;
+  const BadImagePolicy bad_images_;
+  std::map<std::size_t, const ShardFrame*> frame_of_sweep_;
+  std::uint32_t casts_ = 0;
+  std::size_t images_used_ = 0, images_missing_ = 0;
+  SkippedImages skipped_images_;
+  double coverage_sum_ = 0.0;
+  json frames_ = json::array();
+  double encode_ms_ = 0.0;  // written by the encoder task only; read after its last wait()
+  oneapi::tbb::task_group encoder_;
+};
 
-  const double n = std::max<double>(1.0, static_cast<double>(frames.size()));
-  const PhaseTimes& t = renderer.times();
-  outcome.summary = {{"frames", frames.size()},
-                     {"casts", casts},
-                     {"images", images_used},
-                     {"images_missing", images_missing},
-                     {"mode", to_string(options.mode)},
-                     {"mean_valid_fraction", coverage_sum / n},
-                     {"rays", cs.rays},
-                     {"ground_hits", cs.hits}};
-  skipped_images.add_to_summary(outcome.summary);
-  outcome.summary_line = fmt::format(
-      "{} frames from {} casts ({} images), mean coverage {:.1f}%; per frame: decode {:.0f} ms, cast {:.0f} "
-      "ms, aggregate {:.0f} ms, fill {:.0f} ms, encode {:.0f} ms",
-      frames.size(), casts, images_used, 100.0 * coverage_sum / n, t.decode_ms / n, t.cast_ms / n,
-      t.aggregate_ms / n, t.fill_ms / n, t.encode_ms / n);
+}  // namespace
+
+StageOutcome OrthoStage::run(const StageContext& context) {
+  StageOutcome outcome;
+  const OrthoInputs in = load_ortho_inputs(context, outcome.inputs);
+  if (preview_) fs::create_directories(context.staging_dir / "preview");
+  OrthoCasts casts(context, in, preview_, outcome.inputs);
+  for (std::size_t si = 0; si < in.shard.sweeps.size(); ++si)
+    if (in.shard.sweeps[si].is_cast) casts.cast(si);
+  casts.finish();
+  casts.write_frames_json();
+  casts.summarise(outcome);
   return outcome;
 }
 

@@ -13,16 +13,12 @@
 #include "perturb/frame_perturber.h"
 #include "render/bev_canvas.h"
 #include "render/map_rasterizer.h"
-#include "render/rasterize_stage.h"
+#include "render/stage_support.h"
 
 namespace tbv {
 namespace {
 
 using Clock = std::chrono::steady_clock;
-
-double ms_since(Clock::time_point start) {
-  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
-}
 
 /// Per-frame results kept for the reduction (in frame order, so yields do not depend on threads).
 struct FrameResult {

@@ -16,6 +16,7 @@
 #include "labels/frame_labels.h"
 #include "render/bev_canvas.h"
 #include "render/map_rasterizer.h"
+#include "render/stage_support.h"
 
 namespace tbv {
 namespace {
@@ -64,35 +65,6 @@ bool write_labels(const StageContext& context, const IngestShard& shard, StageOu
 
 }  // namespace
 
-EntityOrder map_entity_order(const Config& config) {
-  return parse_entity_order(config.get_or<std::string>("rasterize.entity_order", "id"), config.origin());
-}
-
-MapStageInputs load_map_stage_inputs(const StageContext& context, EntityOrder order) {
-  MapStageInputs in;
-  in.shard = load_ingest_shard(context.stage_dir("ingest"));
-  TBV_CHECK(!in.shard.files.vector_map.empty(), context.log_id, "the ingest shard names no vector map");
-  const fs::path map_path = context.log_dir / in.shard.files.vector_map;
-  in.map = VectorMap::load_file(map_path, order);
-  in.index = MapIndex(in.map);
-  in.inputs.push_back(digest_file(map_path, context.log_dir));
-  return in;
-}
-
-Eigen::Vector2d frame_ego_xy(const ShardFrame& frame) {
-  return {frame.city_SE3_ego.tx, frame.city_SE3_ego.ty};
-}
-
-std::string frame_file_name(std::int64_t timestamp_ns, std::string_view suffix) {
-  return fmt::format("{}{}", timestamp_ns, suffix);
-}
-
-cv::Mat downscale(const cv::Mat& image, int size_px) {
-  cv::Mat out;
-  cv::resize(image, out, cv::Size(size_px, size_px), 0, 0, cv::INTER_AREA);
-  return out;
-}
-
 std::string RasterizeStage::description() const {
   return "Renders the unperturbed BEV map raster <ts>.map.png of every frame (and labels.json of real "
          "changes "
@@ -118,7 +90,7 @@ StageOutcome RasterizeStage::run(const StageContext& context) {
     const Eigen::Vector2d ego = frame_ego_xy(frames[i]);
     const LocalMap local = LocalMap::build(in.map, ego, local_options, &in.index);
     const cv::Mat raster = rasterizer.render(local, BevCanvas(ego, spec));
-    ms[i] = std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    ms[i] = ms_since(start);
     image::write_png(context.staging_dir / frame_file_name(frames[i].timestamp_ns, ".map.png"), raster,
                      png::kFlatRasterLevel);
     if (preview_)
