@@ -4,8 +4,8 @@
 # Other targets: build, asan (unit tests under ASan+UBSan), fuzz, fuzz-campaign (10 M runs per fuzz
 # target), bench, bench-corpus (the corpus cost on two fixed logs, docs/performance.md), soak
 # (make corpus killed -9 at 24 moments, in every stage and the manifest merge, must end
-# byte-identical), format, tidy, clean, and corpus (see "Corpus regeneration" below and
-# docs/architecture.md).
+# byte-identical), doc-images (the pictures in docs/images/ of the sample and a simulated log),
+# format, tidy, clean, and corpus (see "Corpus regeneration" below and docs/architecture.md).
 
 SHELL := /bin/bash
 BUILD ?= build
@@ -15,7 +15,7 @@ BIN := $(BUILD)/bin
 
 DEMO_OUT ?= demo-out
 
-.PHONY: all deps build test asan fuzz fuzz-campaign bench bench-corpus demo format tidy clean help
+.PHONY: all deps build test asan fuzz fuzz-campaign bench bench-corpus demo doc-images format tidy clean help
 .DEFAULT_GOAL := help
 
 help:
@@ -60,6 +60,11 @@ demo: build
 BENCH_DIR ?= $(BUILD)/bench-corpus
 bench-corpus: build
 	@BUILD=$(BUILD) scripts/bench-corpus.sh $(BENCH_DIR)
+
+# docs/images/map_raster_7fab2350.png, perturb_contact_sheet_7fab2350.png and sim_ring_cameras.png,
+# from the shared sample data (TBV_SAMPLE_DATA, default ../shared/data) read in place.
+doc-images: build
+	@BUILD=$(BUILD) scripts/make-doc-images.sh
 
 bench: build
 	@for b in $(BIN)/tbv_bench_*; do echo "== $$b"; $$b --benchmark_repetitions=5 --benchmark_report_aggregates_only=true || exit 1; done

@@ -159,3 +159,8 @@ set_tests_properties(png_output_test PROPERTIES LABELS e2e TIMEOUT 1200 RUN_SERI
 # configs/reference.yaml: every reference-parity switch takes effect (docs/parity.md).
 add_test(NAME reference_config_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/reference_config_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(reference_config_test PROPERTIES LABELS e2e TIMEOUT 1200 RUN_SERIAL TRUE)
+
+# The documentation pictures no stage writes (scripts/make-doc-images.sh; `make doc-images`).
+add_executable(tbv_doc_picture tools/doc_picture.cpp)
+target_link_libraries(tbv_doc_picture PRIVATE tbv_render tbv_log tbv_map tbv_imageio tbv_core CLI11::CLI11)
+tbv_target_defaults(tbv_doc_picture)

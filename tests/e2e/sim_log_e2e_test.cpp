@@ -7,7 +7,6 @@
 #include <tbb/global_control.h>
 
 #include <cmath>
-#include <cstdlib>
 #include <map>
 #include <set>
 
@@ -293,29 +292,6 @@ TEST_F(SmallLog, TruthRebuildsTheWorldTexture) {
               1e-9);
   const cv::Mat ortho = image::read_image(result_->truth_dir / "orthophoto.png");
   EXPECT_EQ(ortho.cols, truth.at("orthophoto").at("width_px").get<int>());
-}
-
-TEST_F(SmallLog, WritesTheDocumentationRingPicture) {
-  const char* flag = std::getenv("TBV_WRITE_DOC_IMAGES");
-  if (!flag || std::string(flag) != "1")
-    GTEST_SKIP() << "set TBV_WRITE_DOC_IMAGES=1 to write docs/images/sim_ring_cameras.png";
-  const fs::path cams = result_->log_dir / "sensors" / "cameras";
-  auto load = [&](const std::string& name, int w, int h) {
-    const auto t = stamps(cams / name);
-    cv::Mat img = image::read_jpeg(cams / name / (std::to_string(t[t.size() / 2]) + ".jpg")), out;
-    cv::resize(img, out, cv::Size(w, h), 0, 0, cv::INTER_AREA);
-    return out;
-  };
-  const int sw = 192, sh = 145, fw = 220, fh = 2 * sh;
-  cv::Mat canvas(fh, 4 * sw + fw, CV_8UC3, cv::Scalar(255, 255, 255));
-  load("ring_side_left", sw, sh).copyTo(canvas(cv::Rect(0, 0, sw, sh)));
-  load("ring_front_left", sw, sh).copyTo(canvas(cv::Rect(sw, 0, sw, sh)));
-  load("ring_front_center", fw, fh).copyTo(canvas(cv::Rect(2 * sw, 0, fw, fh)));
-  load("ring_front_right", sw, sh).copyTo(canvas(cv::Rect(2 * sw + fw, 0, sw, sh)));
-  load("ring_side_right", sw, sh).copyTo(canvas(cv::Rect(3 * sw + fw, 0, sw, sh)));
-  load("ring_rear_left", sw, sh).copyTo(canvas(cv::Rect(0, sh, sw, sh)));
-  load("ring_rear_right", sw, sh).copyTo(canvas(cv::Rect(3 * sw + fw, sh, sw, sh)));
-  image::write_png(tbv::testing::source_dir() / "docs" / "images" / "sim_ring_cameras.png", canvas, 9);
 }
 
 TEST(SimLog, ByteIdenticalForAnyThreadCount) {

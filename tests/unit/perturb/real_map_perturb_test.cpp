@@ -7,13 +7,11 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdlib>
 #include <iostream>
 #include <map>
 
 #include "core/files.h"
 #include "core/hash.h"
-#include "formats/image_io.h"
 #include "geometry/polygon.h"
 #include "log/calibration.h"
 #include "perturb/frame_perturber.h"
@@ -363,35 +361,6 @@ TEST(RealMapPerturb, YieldsArePlausible) {
   // A dense urban map: the marking changes are possible on most frames.
   EXPECT_GT(yields.share(ChangeType::ChangeLaneMarkingColor), 0.5);
   EXPECT_GT(yields.share(ChangeType::InsertCrosswalk), 0.5);
-}
-
-TEST(RealMapPerturb, WritesTheDocContactSheetOnRequest) {
-  TBV_REQUIRE_SAMPLE_DATA(data);
-  const char* flag = std::getenv("TBV_WRITE_DOC_IMAGES");
-  if (flag == nullptr || std::string(flag) != "1") GTEST_SKIP() << "set TBV_WRITE_DOC_IMAGES=1 to write it";
-  const RealLog& log = real_log(data);
-  // The first frame where all six changes are possible (else the first frame).
-  const Frame* chosen = &log.frames.front();
-  for (const Frame& f : log.frames) {
-    const auto changes = perturb(log, f);
-    if (std::all_of(changes.begin(), changes.end(), [](const Perturbation& p) { return p.ok; })) {
-      chosen = &f;
-      break;
-    }
-  }
-  const BevCanvas canvas(chosen->ego);
-  const MapRasterizer rasterizer;
-  const LocalMap base = base_map(log, *chosen);
-  const auto changes = perturb(log, *chosen);
-  std::vector<cv::Mat> negatives;
-  for (const Perturbation& p : changes)
-    negatives.push_back(p.ok ? rasterizer.render(p.map, canvas) : cv::Mat());
-  const cv::Mat sheet = contact_sheet(rasterizer.render(base, canvas), changes, negatives, canvas, 400);
-  const fs::path out = testing::source_dir() / "docs" / "images" / "perturb_contact_sheet_7fab2350.png";
-  image::write_png(out, sheet, 9);
-  EXPECT_LT(fs::file_size(out), 500u * 1024u);
-  std::cout << "wrote " << out << " (" << fs::file_size(out) << " bytes, frame " << chosen->timestamp_ns
-            << ")\n";
 }
 
 }  // namespace

@@ -2,7 +2,6 @@
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
 
-#include <cstdlib>
 #include <iostream>
 #include <string>
 
@@ -91,20 +90,6 @@ TEST(RealMapRaster, PngIsLosslessAndRowRedrawEqualsTheFullRender) {
   EXPECT_EQ(cv::norm(redrawn, image, cv::NORM_INF), 0.0);
   EXPECT_EQ(cv::norm(MapRasterizer().render_rows(local, canvas, image, cv::Range(0, 0)), image, cv::NORM_INF),
             0.0);
-}
-
-// Writes docs/images/map_raster_7fab2350.png (about 500 px) only when TBV_WRITE_DOC_IMAGES=1,
-// so normal test runs never write into the source tree.
-TEST(RealMapRaster, WritesTheDocumentationPreviewOnRequest) {
-  TBV_REQUIRE_SAMPLE_DATA(data);
-  const char* flag = std::getenv("TBV_WRITE_DOC_IMAGES");
-  if (flag == nullptr || std::string(flag) != "1") GTEST_SKIP() << "set TBV_WRITE_DOC_IMAGES=1 to write";
-  const RealRaster raster = render_real(data);
-  cv::Mat preview;
-  cv::resize(raster.image, preview, cv::Size(500, 500), 0, 0, cv::INTER_AREA);
-  const auto path = testing::source_dir() / "docs" / "images" / "map_raster_7fab2350.png";
-  image::write_png(path, preview, 9);
-  EXPECT_EQ(image::read_image(path).size(), cv::Size(500, 500));
 }
 
 }  // namespace
