@@ -180,13 +180,15 @@ struct EgoViewInputs {
 /// The ego-view of one frame at a time (called from many threads at once: nothing in it changes
 /// after construction): the positive, the gated negatives with their sidecars, the copy of the
 /// camera image, and the frame's entries of frames.json and labels.json.
-class EgoFrameWork {
+class FrameRenderer {
  public:
-  EgoFrameWork(const StageContext& context, const EgoViewInputs& in, const PinholeCamera& camera,
-               bool preview)
+  FrameRenderer(const StageContext& context, const EgoViewInputs& in, const PinholeCamera& camera,
+                bool preview)
       : context_(context), in_(in), camera_(camera), preview_(preview), renderer_(in.options) {}
 
-  FrameResult operator()(const ShardFrame& frame) const {
+  /// The frame's files and entries; a frame without its camera image, pose or LiDAR depth is
+  /// skipped with the reason, one with a bad camera image is skipped with the error.
+  FrameResult render(const ShardFrame& frame) const {
     FrameResult r;
     const std::int64_t ts = frame.timestamp_ns;
     r.frame = {{"timestamp_ns", ts}};
@@ -320,9 +322,9 @@ std::vector<FrameResult> render_frames(const StageContext& context, const EgoVie
                           {"reason", fmt::format("the log has no {} images", in.options.camera)}};
     return results;
   }
-  const EgoFrameWork work(context, in, shard.camera(in.options.camera), preview);
+  const FrameRenderer frame_renderer(context, in, shard.camera(in.options.camera), preview);
   oneapi::tbb::parallel_for(std::size_t{0}, shard.frames.size(),
-                            [&](std::size_t i) { results[i] = work(shard.frames[i]); });
+                            [&](std::size_t i) { results[i] = frame_renderer.render(shard.frames[i]); });
   return results;
 }
 
