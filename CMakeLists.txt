@@ -78,6 +78,7 @@ function(tbv_add_stage name)
   add_executable(tbv-${name} ${PROJECT_SOURCE_DIR}/stages/${name}/main.cpp)
   target_link_libraries(tbv-${name} PRIVATE ${ARG_LIBS})
   tbv_target_defaults(tbv-${name})
+  set_property(GLOBAL APPEND PROPERTY TBV_EXECUTABLES tbv-${name})  # what the e2e tests run
 endfunction()
 
 configure_file(pipeline/core/version.h.in ${CMAKE_BINARY_DIR}/generated/core/version.h @ONLY)

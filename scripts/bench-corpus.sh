@@ -58,7 +58,7 @@ timed() {
 }
 
 # The per-log stages in the order make runs them, then the shard step when it is not one of them.
-stages=$(make --no-print-directory -s print-log-stages)
+stages=$(make --no-print-directory -s print-log-stages BUILD="${BUILD:-build}")
 [[ " $stages " == *" shard "* ]] || stages="$stages shard"
 
 run_stage() {  # run_stage STAGE LOG_DIR OUT

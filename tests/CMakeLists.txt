@@ -57,7 +57,10 @@ if(TARGET tbv_sim)
   tbv_add_unit_tests(sim LIBS tbv_sim)
 endif()
 if(TARGET tbv_corpus AND TARGET tbv_corpus_export)
-  tbv_add_unit_tests(corpus LIBS tbv_corpus tbv_corpus_export)
+  tbv_add_unit_tests(corpus LIBS tbv_corpus tbv_corpus_export tbv_corpus_stage_graph)
+  if(TARGET stage_graph_mk)
+    add_dependencies(tbv_corpus_tests stage_graph_mk)  # StageGraph reads the generated fragment
+  endif()
 endif()
 if(TARGET tbv_ortho)
   tbv_add_unit_tests(ortho LIBS tbv_ortho)
@@ -151,6 +154,10 @@ endif()
 # re-implementation of the reference's globbing and name parsing (tests/e2e/reference_layout_check.py).
 add_test(NAME export_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/export_test.sh ${CMAKE_BINARY_DIR})
 set_tests_properties(export_test PROPERTIES LABELS e2e TIMEOUT 2400 RUN_SERIAL TRUE)
+
+# One command line for every executable, unknown config keys refused (core/tool_cli.h, core/options.h).
+add_test(NAME cli_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/cli_test.sh ${CMAKE_BINARY_DIR})
+set_tests_properties(cli_test PROPERTIES LABELS e2e TIMEOUT 600)
 
 # ortho.output_format: png through make corpus, tbv-report and tbv-accuracy.
 add_test(NAME png_output_test COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/e2e/png_output_test.sh ${CMAKE_BINARY_DIR})

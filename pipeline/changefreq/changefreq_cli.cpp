@@ -1,5 +1,5 @@
-// tbv-changefreq's command line: the shared options of the corpus-wide tools (--config, -q,
-// --version, LOG_DIR...), the annotations, the tile size and the JSON report.
+// tbv-changefreq's command line: the shared options (core/tool_cli.h), the annotations, the tile
+// size and the JSON report.
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
 
@@ -12,55 +12,41 @@
 #include "core/files.h"
 #include "core/logging.h"
 #include "core/stage_runner.h"
+#include "core/tool_cli.h"
 #include "core/version.h"
 
 namespace tbv {
 
 int run_changefreq_main(int argc, char** argv) {
-  CLI::App app(
-      "Per city, the square tiles (default 30 m, Tile Coords = floor(city xy / 30 m)) that the logs' poses "
-      "visit, the tiles where the annotation file places at least one change, and the share of visited tiles "
-      "that changed (TbV paper, Table 2). A log's city comes from its map file names; an annotated log "
-      "without a log folder is placed by its events' GPS positions (nearest TbV city), else in 'unknown'. "
-      "Prints a table; --json writes the report (docs/stages/changefreq.md).",
-      "tbv-changefreq");
-  std::string config_path, annotations_path, json_path;
+  ToolCli cli(
+      {"tbv-changefreq",
+       "Per city, the square tiles (default 30 m, Tile Coords = floor(city xy / 30 m)) that the logs' "
+       "poses visit, the tiles where the annotation file places at least one change, and the share of "
+       "visited tiles that changed (TbV paper, Table 2). A log's city comes from its map file names; an "
+       "annotated log without a log folder is placed by its events' GPS positions (nearest TbV city), "
+       "else in 'unknown'. Prints a table; --json writes the report (docs/stages/changefreq.md).",
+       {"labels"},
+       false});
+  std::string annotations_path, json_path;
   std::vector<std::string> log_dirs;
   double tile_m = kDefaultTileM;
-  bool quiet = false;
-  app.add_option("--config", config_path,
-                 "YAML configuration (default: configs/default.yaml); "
-                 "labels.annotations is the default --annotations");
-  app.add_option("--annotations", annotations_path,
-                 "TbV annotation file (tbv_val_split_annotations.json schema)");
-  app.add_option("--tile-m", tile_m, "tile side in metres (default 30, the annotations' Tile Coords)");
-  app.add_option("--json", json_path, "also write the report as JSON to this file (atomically)");
-  app.add_flag("-q,--quiet", quiet, "Only warnings and errors (the table is still printed)");
-  app.set_version_flag("--version", std::string(kToolVersion));
-  app.add_option("logs", log_dirs, "Raw log folders (poses and map file names are read)");
-  app.footer(
-      "Exit status: 0 on success, 1 when a log or the annotation file cannot be read (the report "
-      "covers the other logs), 2 on usage errors.");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
-  init_logging("tbv-changefreq", quiet ? Verbosity::Quiet : Verbosity::Normal);
-  try {
-    if (annotations_path.empty()) {
-      const Config config =
-          Config::load_file(config_path.empty() ? default_config_path() : fs::path(config_path));
-      annotations_path = config.get_or<std::string>("labels.annotations", "");
-    }
+  cli.app().add_option(
+      "--annotations", annotations_path,
+      "TbV annotation file (tbv_val_split_annotations.json schema; default labels.annotations)");
+  cli.app()
+      .add_option("--tile-m", tile_m, "tile side in metres (default 30, the annotations' Tile Coords)")
+      ->check(CLI::PositiveNumber);
+  cli.app().add_option("--json", json_path, "also write the report as JSON to this file (atomically)");
+  cli.app().add_option("logs", log_dirs, "Raw log folders (poses and map file names are read)");
+  cli.app().footer(
+      "Exit status: 0 on success, 1 when a log or the annotation file cannot be read (the report covers "
+      "the other logs), 2 on usage errors, 3 when the JSON report cannot be written.");
+  if (const auto done = cli.parse(argc, argv)) return *done;
+  return cli.run([&] {
+    if (annotations_path.empty()) annotations_path = cli.config().option<std::string>("labels.annotations");
     if (annotations_path.empty() && log_dirs.empty()) {
-      std::fprintf(stderr,
-                   "tbv-changefreq: give --annotations FILE (or labels.annotations) and/or LOG_DIRs\n");
-      return 2;
-    }
-    if (!(tile_m > 0)) {
-      std::fprintf(stderr, "tbv-changefreq: --tile-m must be positive\n");
-      return 2;
+      cli.error("give --annotations FILE (or labels.annotations) and/or LOG_DIRs");
+      return kExitUsage;
     }
     AnnotationSet annotations;
     if (!annotations_path.empty()) {
@@ -77,7 +63,7 @@ int run_changefreq_main(int argc, char** argv) {
         spdlog::info("{}: {} poses in {}", trajectories.back().log_id, trajectories.back().positions.size(),
                      trajectories.back().city);
       } catch (const std::exception& e) {
-        std::fprintf(stderr, "tbv-changefreq: %s: %s\n", path.filename().string().c_str(), e.what());
+        cli.error(path.filename().string() + ": " + e.what());
         ++failed;
       }
     }
@@ -86,11 +72,8 @@ int run_changefreq_main(int argc, char** argv) {
     if (!json_path.empty()) write_file_atomic(json_path, change_frequency_to_json(result).dump(1) + "\n");
     spdlog::info("{} log(s) read, {} failed; {} annotated log(s), {} event(s)", trajectories.size(), failed,
                  annotations.logs.size(), annotations.event_count());
-    return failed == 0 ? 0 : 1;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "tbv-changefreq: %s\n", e.what());
-    return 1;
-  }
+    return failed == 0 ? kExitOk : kExitInputFailed;
+  });
 }
 
 }  // namespace tbv

@@ -7,7 +7,7 @@
 namespace tbv {
 
 BadImagePolicy bad_image_policy(const Config& config) {
-  const std::string value = config.get_or<std::string>("images.bad_image", "fail_log");
+  const std::string value = config.option<std::string>("images.bad_image");
   if (value == "fail_log") return BadImagePolicy::FailLog;
   if (value == "skip") return BadImagePolicy::Skip;
   fail(config.origin(), "key 'images.bad_image' must be fail_log or skip (got '{}')", value);

@@ -6,6 +6,7 @@
 
 #include "core/files.h"
 #include "core/hash.h"
+#include "core/options.h"
 
 namespace tbv {
 namespace {
@@ -126,6 +127,14 @@ Config Config::from_yaml(std::string_view yaml_text, std::string origin) {
     fail(config.origin_, "not valid UTF-8 text ({})", e.what());
   }
   return config;
+}
+
+const nlohmann::json& Config::option_value(std::string_view dotted_key) const {
+  const OptionSpec& spec = option_spec(dotted_key);
+  const nlohmann::json& value = has(dotted_key) ? at(dotted_key) : spec.default_value;
+  const std::string problem = spec.problem_with(value);
+  if (!problem.empty()) fail(origin_, "key '{}' {}", dotted_key, problem);
+  return value;
 }
 
 double Config::positive_or(std::string_view dotted_key, double fallback) const {

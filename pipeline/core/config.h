@@ -35,6 +35,13 @@ class Config {
   T get_or(std::string_view dotted_key, T fallback) const {
     return has(dotted_key) ? get<T>(dotted_key) : fallback;
   }
+  /// A declared option (core/options.h): the value set here, else its declared default. A value
+  /// of the wrong type or outside the declared check is a tbv::Error naming the config and key.
+  template <typename T>
+  T option(std::string_view dotted_key) const {
+    return option_value(dotted_key).get<T>();
+  }
+  const nlohmann::json& option_value(std::string_view dotted_key) const;
   /// A finite number > 0 at the key (fallback when absent); tbv::Error naming the key otherwise.
   double positive_or(std::string_view dotted_key, double fallback) const;
   bool has(std::string_view dotted_key) const;

@@ -24,6 +24,13 @@ class Error : public std::runtime_error {
   std::string problem_;
 };
 
+/// A mistake in how a program was called (a wrong folder, a bad option value) rather than in its
+/// input data: exit status 2 (core/tool_cli.h).
+class UsageError : public Error {
+ public:
+  using Error::Error;
+};
+
 /// Throws tbv::Error(where, formatted problem).
 template <typename... Args>
 [[noreturn]] void fail(const std::string& where, fmt::format_string<Args...> format, Args&&... args) {

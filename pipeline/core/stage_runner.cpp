@@ -1,6 +1,5 @@
 #include "core/stage_runner.h"
 
-#include <oneapi/tbb/global_control.h>
 #include <spdlog/spdlog.h>
 #include <unistd.h>
 
@@ -15,6 +14,7 @@
 #include "core/logging.h"
 #include "core/output_error.h"
 #include "core/run_instance.h"
+#include "core/tool_cli.h"
 #include "core/version.h"
 
 #ifndef TBV_SOURCE_CONFIG_DIR
@@ -23,11 +23,6 @@
 
 namespace tbv {
 namespace {
-
-std::string one_line(std::string text) {
-  std::replace(text.begin(), text.end(), '\n', ' ');
-  return text;
-}
 
 fs::path executable_dir() {
   std::error_code ec;
@@ -235,86 +230,43 @@ fs::path resolve_config_file(const Config& config, const std::string& name) {
 
 int run_stage_main(Stage& stage, int argc, char** argv) {
   const std::string program = "tbv-" + stage.name();
-  CLI::App app(stage.description(), program);
-  std::string config_path;
+  ToolCli cli({program, stage.description(), stage.config_sections(), /*threads=*/true});
+  CLI::App& app = cli.app();
   std::string out_root;
   std::vector<std::string> log_dirs;
-  std::vector<std::string> overrides;
-  int threads = 0;
-  bool quiet = false, verbose = false, print_config_hash = false, print_needed = false;
-  app.add_option("--config", config_path,
-                 "YAML configuration (default: configs/default.yaml; every key is documented there)");
+  bool print_config_hash = false, print_needed = false;
   app.add_option("--out", out_root, "Output root: results go to OUT/<log_id>/" + stage.name() + "/");
-  app.add_option("--set", overrides,
-                 "Override a config value, e.g. --set ingest.frame_spacing_m=4 (value parsed as JSON, "
-                 "else taken as a string); may be repeated")
-      ->allow_extra_args(false);  // one value per --set, so log folders after it stay positional
-  app.add_option("--threads", threads, "Worker threads (0 = all cores); outputs do not depend on it")
-      ->check(CLI::NonNegativeNumber);
-  app.add_flag("-q,--quiet", quiet, "Only warnings and errors");
-  app.add_flag("-v,--verbose", verbose, "Debug output");
   app.add_flag("--print-config-hash", print_config_hash,
                "Print the hash of the config sections this stage reads, and exit (used by make to "
                "decide what is stale)");
   app.add_flag("--print-needed", print_needed,
                "Print yes or no: whether the config's viewpoint (bev, egoview or both) needs this stage, "
                "and exit (make skips the stages a viewpoint does not need)");
-  app.set_version_flag("--version", std::string(kToolVersion));
   stage.add_options(app);
   app.add_option("logs", log_dirs, "Raw log folders (each named by its log id)");
   app.footer(
-      "Exit status: 0 when every log succeeded, 1 when any log failed, 2 on usage errors, 3 when the "
-      "output cannot be written (disk full, read-only or unwritable OUT; nothing is published, no "
-      "log is marked failed, the same command completes once OUT is writable).\n"
+      "Exit status: 0 when every log succeeded, 1 when any log failed, 2 on usage errors (an unknown "
+      "config key among them), 3 when the output cannot be written (disk full, read-only or unwritable "
+      "OUT; nothing is published, no log is marked failed, the same command completes once OUT is "
+      "writable).\n"
       "Every log gets OUT/<log_id>/" +
       stage.name() + "/record.json (status ok or failed, inputs, outputs with sha256).");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);
-    return code == 0 ? 0 : 2;
-  }
-  init_logging(program, quiet ? Verbosity::Quiet : verbose ? Verbosity::Debug : Verbosity::Normal);
-
-  Config config;
-  try {
-    config = Config::load_file(config_path.empty() ? default_config_path() : fs::path(config_path));
-    for (const auto& assignment : overrides) {
-      const auto eq = assignment.find('=');
-      if (eq == std::string::npos) fail("--set", "expected key=value, got '{}'", assignment);
-      const std::string text = assignment.substr(eq + 1);
-      nlohmann::json value = nlohmann::json::parse(text, nullptr, false);
-      if (value.is_discarded()) value = text;
-      config.set(assignment.substr(0, eq), value);
-    }
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "%s: error: %s\n", program.c_str(), one_line(e.what()).c_str());
-    return 2;
-  }
+  if (const auto done = cli.parse(argc, argv)) return *done;
+  const Config& config = cli.config();
 
   if (print_config_hash) {
     std::printf("%s\n", stage.config_hash(config).c_str());
-    return 0;
+    return kExitOk;
   }
   if (print_needed) {
-    try {
-      std::printf("%s\n", stage.needed_for(viewpoint_of(config)) ? "yes" : "no");
-      return 0;
-    } catch (const std::exception& e) {
-      std::fprintf(stderr, "%s: error: %s\n", program.c_str(), one_line(e.what()).c_str());
-      return 2;
-    }
+    std::printf("%s\n", stage.needed_for(viewpoint_of(config)) ? "yes" : "no");
+    return kExitOk;
   }
   if (out_root.empty() || log_dirs.empty()) {
-    std::fprintf(stderr, "%s: error: --out and at least one LOG_DIR are required (see --help)\n",
-                 program.c_str());
-    return 2;
+    cli.error("--out and at least one LOG_DIR are required (see --help)");
+    return kExitUsage;
   }
-
-  std::unique_ptr<oneapi::tbb::global_control> thread_limit;
-  if (threads > 0)
-    thread_limit = std::make_unique<oneapi::tbb::global_control>(
-        oneapi::tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+  const int threads = cli.threads();
 
   const auto start = std::chrono::steady_clock::now();
   StageRun run(stage, config, out_root, threads);
@@ -322,23 +274,21 @@ int run_stage_main(Stage& stage, int argc, char** argv) {
   for (const auto& log_dir : log_dirs) {
     const LogResult result = run.run_log(log_dir);
     if (result.output_failed) {
-      std::fprintf(stderr, "%s: error: cannot write the output: %s\n", program.c_str(),
-                   result.message.c_str());
-      return 3;  // every later log would fail the same way; re-run once OUT is writable
+      cli.error("cannot write the output: " + result.message);
+      return kExitOutputFailed;  // every later log would fail the same way; re-run once OUT is writable
     }
     if (result.ok) {
       spdlog::info("{}: ok{}{} ({:.2f} s)", result.log_id, result.message.empty() ? "" : ", ", result.message,
                    result.seconds);
     } else {
       ++failed;
-      std::fprintf(stderr, "%s: error: %s: %s\n", program.c_str(), result.log_id.c_str(),
-                   result.message.c_str());
+      cli.error(result.log_id + ": " + result.message);
     }
   }
   const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
   spdlog::info("summary: {} log(s), {} ok, {} failed, {:.2f} s", log_dirs.size(),
                log_dirs.size() - static_cast<std::size_t>(failed), failed, seconds);
-  return failed == 0 ? 0 : 1;
+  return failed == 0 ? kExitOk : kExitInputFailed;
 }
 
 }  // namespace tbv

@@ -57,8 +57,13 @@ class Stage {
   /// The key of the config this stage's outputs depend on (record and --print-config-hash): the
   /// hash of its sections, plus the content of any data file a key names (override to add it).
   virtual std::string config_hash(const Config& config) const { return config.hash_of(config_sections()); }
-  /// Earlier stages whose records must be ok (their record files are hashed as inputs).
+  /// Earlier stages whose records must be ok (their record files are hashed as inputs). With
+  /// optional_upstream_stages() this is the stage graph: the Makefile's per-log rules are
+  /// generated from these declarations (corpus/stage_graph.h, tbv-stage-graph).
   virtual std::vector<std::string> upstream_stages() const { return {}; }
+  /// Earlier stages that run first but may have failed or been skipped: this stage then still
+  /// runs and records why the log is incomplete (the shard stage, for the manifest).
+  virtual std::vector<std::string> optional_upstream_stages() const { return {}; }
   /// Whether a corpus of this viewpoint needs the stage (make skips it otherwise; run directly,
   /// a stage always runs). Ingest serves every view.
   virtual bool needed_for(Viewpoint /*viewpoint*/) const { return true; }

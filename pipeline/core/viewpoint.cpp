@@ -5,7 +5,7 @@
 namespace tbv {
 
 Viewpoint viewpoint_of(const Config& config) {
-  const std::string value = config.get_or<std::string>("viewpoint", "both");
+  const std::string value = config.option<std::string>("viewpoint");
   if (value == "bev") return Viewpoint::Bev;
   if (value == "egoview") return Viewpoint::EgoView;
   if (value == "both") return Viewpoint::Both;

@@ -11,3 +11,8 @@ tbv_add_library(corpus_report
 tbv_add_library(corpus_export
   SOURCES corpus_export.cpp
   DEPS tbv_log tbv_map tbv_imageio tbv_core)
+
+# The per-log stage graph from the stages' declarations (tbv-stage-graph; the Makefile's rules).
+tbv_add_library(corpus_stage_graph
+  SOURCES stage_graph.cpp
+  DEPS tbv_corpus tbv_egoview tbv_perturb tbv_render tbv_ortho tbv_log tbv_core)

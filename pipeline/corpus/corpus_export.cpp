@@ -24,6 +24,7 @@
 #include "core/logging.h"
 #include "core/stage_outputs.h"
 #include "core/stage_runner.h"
+#include "core/tool_cli.h"
 #include "core/version.h"
 #include "formats/image_io.h"
 #include "log/ingest_shard.h"
@@ -244,8 +245,9 @@ ExportResult export_corpus(const fs::path& corpus_out, const fs::path& export_di
   fs::create_directories(clean.parent_path());
   std::error_code ec;
   // The old export is replaced as a whole: never a folder that holds something else.
-  TBV_CHECK(!fs::exists(clean, ec) || fs::is_empty(clean, ec) || fs::exists(clean / "export.json", ec),
-            clean.string(), "exists and is not a tbv-export folder (no export.json); choose another --out");
+  if (fs::exists(clean, ec) && !fs::is_empty(clean, ec) && !fs::exists(clean / "export.json", ec))
+    throw UsageError(clean.string(),
+                     "exists and is not a tbv-export folder (no export.json); choose another --out");
   remove_leftover_staging(clean);
   const fs::path staging = staging_path(clean);
   fs::create_directories(staging);
@@ -309,48 +311,31 @@ ExportResult export_corpus(const fs::path& corpus_out, const fs::path& export_di
 }
 
 int run_export_main(int argc, char** argv) {
-  CLI::App app(
-      "Exports a corpus (OUT of make corpus) to the file layout the TbV reference's loaders read: "
-      "EXPORT/rendered/<one BEV folder>/ (orthoimages and JPEG maps per variant), "
-      "EXPORT/rendered_egoview/<one ego-view folder>/ and EXPORT/tbv_dataroot/<log>/sensors/cameras/ (the "
-      "front-camera images, hard links). Logs are the manifest's ok logs; val/test logs export no_change "
-      "maps "
-      "only. docs/stages/export.md.",
-      "tbv-export");
-  std::string config_path, export_dir, corpus_out;
-  int threads = 0;
-  bool quiet = false;
-  app.add_option("--config", config_path,
-                 "YAML configuration (default: configs/default.yaml; reads export.*)");
-  app.add_option("--out", export_dir, "Export folder EXPORT (replaced as a whole; built beside it first)")
+  ToolCli cli(
+      {"tbv-export",
+       "Exports a corpus (OUT of make corpus) to the file layout the TbV reference's loaders read: "
+       "EXPORT/rendered/<one BEV folder>/ (orthoimages and JPEG maps per variant), "
+       "EXPORT/rendered_egoview/<one ego-view folder>/ and EXPORT/tbv_dataroot/<log>/sensors/cameras/ "
+       "(the front-camera images, hard links). Logs are the manifest's ok logs; val/test logs export "
+       "no_change maps only. docs/stages/export.md.",
+       {"export"},
+       /*threads=*/true});
+  std::string export_dir, corpus_out;
+  cli.app()
+      .add_option("--out", export_dir, "Export folder EXPORT (replaced as a whole; built beside it first)")
       ->required();
-  app.add_option("--threads", threads, "Worker threads (0 = all cores); outputs do not depend on it")
-      ->check(CLI::NonNegativeNumber);
-  app.add_flag("-q,--quiet", quiet, "Only warnings and errors");
-  app.set_version_flag("--version", std::string(kToolVersion));
-  app.add_option("corpus", corpus_out,
-                 "Corpus output root OUT (holding manifest.json and OUT/<log_id>/<stage>/)")
+  cli.app()
+      .add_option("corpus", corpus_out,
+                  "Corpus output root OUT (holding manifest.json and OUT/<log_id>/<stage>/)")
       ->required();
-  app.footer(
-      "Exit status: 0 when every ok log of the corpus was exported, 1 when some logs could not be (listed in "
-      "EXPORT/export.json with their error), 2 on usage errors or when nothing can be exported.");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
-  init_logging("tbv-export", quiet ? Verbosity::Quiet : Verbosity::Normal);
-  try {
-    const Config config =
-        Config::load_file(config_path.empty() ? default_config_path() : fs::path(config_path));
+  cli.app().footer(
+      "Exit status: 0 when every ok log of the corpus was exported, 1 when some logs could not be (listed "
+      "in EXPORT/export.json with their error) or nothing can be exported, 2 on usage errors, 3 when the "
+      "export cannot be written.");
+  if (const auto done = cli.parse(argc, argv)) return *done;
+  return cli.run([&] {
     ExportOptions options;
-    options.jpeg_quality = config.get_or<int>("export.jpeg_quality", options.jpeg_quality);
-    TBV_CHECK(options.jpeg_quality >= 1 && options.jpeg_quality <= 100, config.origin(),
-              "export.jpeg_quality must be 1..100");
-    std::unique_ptr<oneapi::tbb::global_control> limit;
-    if (threads > 0)
-      limit = std::make_unique<oneapi::tbb::global_control>(
-          oneapi::tbb::global_control::max_allowed_parallelism, static_cast<std::size_t>(threads));
+    options.jpeg_quality = cli.config().option<int>("export.jpeg_quality");
     const auto start = std::chrono::steady_clock::now();
     const ExportResult r = export_corpus(corpus_out, export_dir, options);
     const double seconds = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
@@ -362,11 +347,8 @@ int run_export_main(int argc, char** argv) {
       std::printf("  FAILED %s: %s\n", f["log_id"].get<std::string>().c_str(),
                   f["error"].get<std::string>().c_str());
     spdlog::info("export written to {} in {:.1f} s", export_dir, seconds);
-    return r.logs_failed == 0 ? 0 : 1;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "tbv-export: error: %s\n", e.what());
-    return 2;
-  }
+    return r.logs_failed == 0 ? kExitOk : kExitInputFailed;
+  });
 }
 
 }  // namespace tbv

@@ -17,6 +17,7 @@
 #include "core/logging.h"
 #include "core/manifest.h"
 #include "core/stage_runner.h"
+#include "core/tool_cli.h"
 #include "core/version.h"
 #include "corpus/corpus_shards.h"
 #include "map/change_type.h"
@@ -26,9 +27,10 @@ namespace fs = std::filesystem;
 using nlohmann::json;
 
 const std::vector<std::string>& corpus_config_sections() {
-  static const std::vector<std::string> sections = {"viewpoint", "ingest",    "bev",     "groundmesh",
-                                                    "ortho",     "rasterize", "perturb", "egoview",
-                                                    "labels",    "shard",     "splits"};
+  // Every per-log stage's sections (StageGraph.TheCorpusHashCoversTheConfigSectionsOfEveryStage).
+  static const std::vector<std::string> sections = {"viewpoint",  "ingest", "images",    "bev",
+                                                    "groundmesh", "ortho",  "rasterize", "perturb",
+                                                    "egoview",    "labels", "shard",     "splits"};
   return sections;
 }
 
@@ -271,36 +273,33 @@ std::vector<std::string> log_ids_of(std::vector<std::string> dirs, const std::st
 }  // namespace
 
 int run_manifest_main(int argc, char** argv) {
-  CLI::App app(
-      "Merges the per-log shard records (OUT/<log_id>/shard/shards.json, written by tbv-shard) into the "
-      "corpus manifest OUT/manifest.json, the commit record of the corpus: every shard with its sha256, "
-      "bytes and samples, every log (failed ones with their error), counts and yields. Copies no sample "
-      "bytes. Deletes the shards in OUT/shards/ that the manifest does not list.",
-      "tbv-manifest");
-  std::string config_path, out_root, list_file;
+  ToolCli cli(
+      {"tbv-manifest",
+       "Merges the per-log shard records (OUT/<log_id>/shard/shards.json, written by tbv-shard) into "
+       "the corpus manifest OUT/manifest.json, the commit record of the corpus: every shard with its "
+       "sha256, bytes and samples, every log (failed ones with their error), counts and yields. Copies "
+       "no sample bytes. Deletes the shards in OUT/shards/ that the manifest does not list.",
+       corpus_config_sections(), false});
+  std::string out_root, list_file;
   std::vector<std::string> log_dirs;
-  bool quiet = false;
-  app.add_option("--config", config_path, "YAML configuration (default: configs/default.yaml)");
-  app.add_option("--out", out_root, "Output root holding OUT/<log_id>/ of every log and OUT/shards/")
+  cli.app()
+      .add_option("--out", out_root, "Output root holding OUT/<log_id>/ of every log and OUT/shards/")
       ->required();
-  app.add_option("--log-list", list_file, "A file with one raw log folder per line ('-': standard input)");
-  app.add_flag("-q,--quiet", quiet, "Only warnings and errors");
-  app.set_version_flag("--version", std::string(kToolVersion));
-  app.add_option("logs", log_dirs, "Raw log folders (each named by its log id)");
-  app.footer(
+  cli.app().add_option("--log-list", list_file,
+                       "A file with one raw log folder per line ('-': standard input)");
+  cli.app().add_option("logs", log_dirs, "Raw log folders (each named by its log id)");
+  cli.app().footer(
       "Exit status: 0 when every log is in the corpus, 1 when some logs failed (they are listed in the "
-      "manifest), 2 on usage errors or when the manifest cannot be written.");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
-  init_logging("tbv-manifest", quiet ? Verbosity::Quiet : Verbosity::Normal);
-  try {
-    const Config config =
-        Config::load_file(config_path.empty() ? default_config_path() : fs::path(config_path));
+      "manifest) or a shard record cannot be read, 2 on usage errors, 3 when the manifest cannot be "
+      "written.");
+  if (const auto done = cli.parse(argc, argv)) return *done;
+  return cli.run([&] {
+    const Config& config = cli.config();
     const std::vector<std::string> ids = log_ids_of(log_dirs, list_file);
-    TBV_CHECK(!ids.empty(), "tbv-manifest", "no logs given (LOG_DIR... or --log-list)");
+    if (ids.empty()) {
+      cli.error("no logs given (LOG_DIR... or --log-list)");
+      return kExitUsage;
+    }
     const ManifestOptions options{config.hash_of(corpus_config_sections()), ShardStage().config_hash(config),
                                   viewpoint_of(config), SplitPolicy::from_config(config).to_json()};
     const auto start = std::chrono::steady_clock::now();
@@ -313,11 +312,8 @@ int run_manifest_main(int argc, char** argv) {
                  result.unlisted_shards_removed ? fmt::format(", {} unlisted file(s) removed from shards/",
                                                               result.unlisted_shards_removed)
                                                 : "");
-    return result.logs_failed == 0 ? 0 : 1;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "tbv-manifest: error: %s\n", e.what());
-    return 2;
-  }
+    return result.logs_failed == 0 ? kExitOk : kExitInputFailed;
+  });
 }
 
 }  // namespace tbv

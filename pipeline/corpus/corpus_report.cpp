@@ -13,6 +13,7 @@
 #include "core/logging.h"
 #include "core/manifest.h"
 #include "core/stage_outputs.h"
+#include "core/tool_cli.h"
 #include "core/version.h"
 #include "formats/image_io.h"
 #include "log/ingest_shard.h"
@@ -286,31 +287,29 @@ void write_corpus_report(const fs::path& out_root, const ReportOptions& options)
 }
 
 int run_report_main(int argc, char** argv) {
-  CLI::App app(
-      "Writes OUT/report/: a contact sheet of a few frames (sensor | map | blend | the six negatives with "
-      "the change outlined, and the same in the ego-view when the corpus has it) and index.html with the "
-      "corpus counts, yields and accuracy figures.",
-      "tbv-report");
+  ToolCli cli(
+      {"tbv-report",
+       "Writes OUT/report/: a contact sheet of a few frames (sensor | map | blend | the six negatives "
+       "with the change outlined, and the same in the ego-view when the corpus has it) and index.html "
+       "with the corpus counts, yields and accuracy figures.",
+       {},
+       false});
   std::string out_root;
   ReportOptions options;
-  app.add_option("--out", out_root, "The corpus output root (holds manifest.json)")->required();
-  app.add_option("--frames", options.frames, "Frames on the contact sheet")->check(CLI::Range(1, 50));
-  app.add_option("--tile-px", options.tile_px, "Size of each tile in pixels")->check(CLI::Range(64, 2001));
-  app.set_version_flag("--version", std::string(kToolVersion));
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
-  init_logging("tbv-report", Verbosity::Normal);
-  try {
+  cli.app().add_option("--out", out_root, "The corpus output root (holds manifest.json)")->required();
+  cli.app().add_option("--frames", options.frames, "Frames on the contact sheet")->check(CLI::Range(1, 50));
+  cli.app()
+      .add_option("--tile-px", options.tile_px, "Size of each tile in pixels")
+      ->check(CLI::Range(64, 2001));
+  cli.app().footer(
+      "Exit status: 0 on success, 1 when the corpus cannot be read, 2 on usage errors, 3 when "
+      "the report cannot be written.");
+  if (const auto done = cli.parse(argc, argv)) return *done;
+  return cli.run([&] {
     write_corpus_report(out_root, options);
     spdlog::info("wrote {}", (fs::path(out_root) / "report" / "index.html").string());
-    return 0;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "tbv-report: error: %s\n", e.what());
-    return 1;
-  }
+    return kExitOk;
+  });
 }
 
 }  // namespace tbv

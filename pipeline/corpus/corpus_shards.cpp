@@ -22,12 +22,10 @@ using nlohmann::json;
 
 ShardOptions ShardOptions::from_config(const Config& config) {
   ShardOptions options;
-  options.max_bytes_per_shard =
-      config.get_or<std::uint64_t>("shard.max_bytes_per_shard", options.max_bytes_per_shard);
+  options.max_bytes_per_shard = config.option<std::uint64_t>("shard.max_bytes_per_shard");
   options.viewpoint = viewpoint_of(config);
   options.splits = SplitPolicy::from_config(config);
-  options.eval_splits_only_no_change =
-      config.get_or<bool>("shard.eval_splits_only_no_change", options.eval_splits_only_no_change);
+  options.eval_splits_only_no_change = config.option<bool>("shard.eval_splits_only_no_change");
   TBV_CHECK(options.max_bytes_per_shard > 0, config.origin(), "shard.max_bytes_per_shard must be positive");
   return options;
 }
@@ -473,7 +471,7 @@ std::string ShardStage::description() const {
 
 // The split list's content is part of the key: a changed list re-packs the logs.
 std::string ShardStage::config_hash(const Config& config) const {
-  const std::string list = config.get_or<std::string>("splits.official_list", "");
+  const std::string list = config.option<std::string>("splits.official_list");
   std::error_code ec;
   const fs::path list_path = resolve_config_file(config, list);
   const std::string list_hash = !list.empty() && fs::exists(list_path, ec) ? sha256_file(list_path) : "none";

@@ -25,6 +25,7 @@
 #include <vector>
 
 #include "core/config.h"
+#include "core/options.h"
 #include "core/stage_runner.h"
 #include "core/viewpoint.h"
 #include "log/splits.h"
@@ -37,7 +38,7 @@ struct ShardOptions {
   /// Where a log's split comes from (official list, folder, default): log/splits.h.
   SplitPolicy splits;
   /// Real val/test logs keep only the no_change variant (the reference's evaluation protocol).
-  bool eval_splits_only_no_change = true;
+  bool eval_splits_only_no_change = option_default<bool>("shard.eval_splits_only_no_change");
 
   static ShardOptions from_config(const Config& config);
   /// Per-log stages whose records must all be ok for a log to enter the corpus.
@@ -86,6 +87,11 @@ class ShardStage : public Stage {
   std::string name() const override { return "shard"; }
   std::string description() const override;
   std::vector<std::string> config_sections() const override { return shard_config_sections(); }
+  /// The stages whose outputs it packs (ingest and groundmesh come with them); a failed one makes
+  /// the log a failed entry of the shard record rather than stopping the step.
+  std::vector<std::string> optional_upstream_stages() const override {
+    return {"ortho", "rasterize", "perturb", "egoview"};
+  }
   std::string config_hash(const Config& config) const override;
   StageOutcome run(const StageContext& context) override;
 };

@@ -141,7 +141,7 @@ StageOutcome EgoViewStage::run(const StageContext& context) {
   const BadImagePolicy bad_images = bad_image_policy(context.config);
   const EgoViewRenderer renderer(options);
   const PerturbOptions perturb_options = PerturbOptions::from_config(context.config);
-  const double lane_range = context.config.get_or<double>("bev.half_extent_m", 20.0);
+  const double lane_range = context.config.option<double>("bev.half_extent_m");
   const LocalMapOptions local_options = perturb_local_map_options(lane_range, perturb_options);
   const std::string perturb_hash = context.config.hash_of({"perturb"});
 
@@ -160,7 +160,7 @@ StageOutcome EgoViewStage::run(const StageContext& context) {
 
   AnnotationSet annotations;
   const AnnotatedLog* annotated = nullptr;
-  const std::string annotation_path = context.config.get_or<std::string>("labels.annotations", "");
+  const std::string annotation_path = context.config.option<std::string>("labels.annotations");
   if (!annotation_path.empty()) {
     const fs::path file = fs::absolute(annotation_path);
     annotations = load_annotations(file);

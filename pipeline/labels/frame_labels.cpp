@@ -86,7 +86,7 @@ std::string_view label_rule_name(LabelRule rule) {
 }
 
 LabelRule label_rule_of(const Config& config) {
-  const std::string rule = config.get_or<std::string>("labels.rule", "paper");
+  const std::string rule = config.option<std::string>("labels.rule");
   if (rule == "paper") return LabelRule::paper;
   if (rule == "reference") return LabelRule::reference;
   fail(config.origin(), "key 'labels.rule' must be paper or reference (got '{}')", rule);

@@ -20,29 +20,19 @@ namespace tbv {
 
 IngestOptions IngestOptions::from_config(const Config& config) {
   IngestOptions o;
-  o.settings.frame_spacing_m = config.get<double>("ingest.frame_spacing_m");
+  o.settings.frame_spacing_m = config.option<double>("ingest.frame_spacing_m");
   o.settings.camera_sync_tolerance_ns =
-      milliseconds_to_ns(config.get<double>("ingest.camera_sync_tolerance_ms"));
+      milliseconds_to_ns(config.option<double>("ingest.camera_sync_tolerance_ms"));
   o.settings.pose_interpolation_max_gap_ns =
-      milliseconds_to_ns(config.get<double>("ingest.pose_interpolation_max_gap_ms"));
-  o.settings.warmup_casts = config.get<int>("ingest.warmup_casts");
-  o.settings.warmup_min_motion_m = config.get<double>("ingest.warmup_min_motion_m");
-  o.required_cameras = config.get<std::vector<std::string>>("ingest.required_cameras");
-  o.require_camera_images = config.get<bool>("ingest.require_camera_images");
-  const std::string& where = config.origin();
-  const std::string frames = config.get_or<std::string>("ingest.frames", "official");
-  TBV_CHECK(frames == "official" || frames == "computed", where,
-            "ingest.frames must be official or computed, not '{}'", frames);
+      milliseconds_to_ns(config.option<double>("ingest.pose_interpolation_max_gap_ms"));
+  o.settings.warmup_casts = config.option<int>("ingest.warmup_casts");
+  o.settings.warmup_min_motion_m = config.option<double>("ingest.warmup_min_motion_m");
+  o.required_cameras = config.option<std::vector<std::string>>("ingest.required_cameras");
+  o.require_camera_images = config.option<bool>("ingest.require_camera_images");
+  const std::string frames = config.option<std::string>("ingest.frames");
   o.frames =
       frames == "official" ? IngestOptions::FrameSource::Official : IngestOptions::FrameSource::Computed;
-  o.official_frames_file =
-      resolve_config_file(config, config.get_or<std::string>("ingest.official_frames", ""));
-  TBV_CHECK(o.settings.frame_spacing_m >= 0.0, where, "ingest.frame_spacing_m must not be negative");
-  TBV_CHECK(o.settings.camera_sync_tolerance_ns >= 0, where,
-            "ingest.camera_sync_tolerance_ms must not be negative");
-  TBV_CHECK(o.settings.pose_interpolation_max_gap_ns >= 0, where,
-            "ingest.pose_interpolation_max_gap_ms must not be negative");
-  TBV_CHECK(o.settings.warmup_casts >= 0, where, "ingest.warmup_casts must not be negative");
+  o.official_frames_file = resolve_config_file(config, config.option<std::string>("ingest.official_frames"));
   return o;
 }
 

@@ -9,6 +9,7 @@
 #include <vector>
 
 #include "core/config.h"
+#include "core/options.h"
 #include "core/stage_runner.h"
 #include "log/frame_selection.h"
 #include "log/ingest_shard.h"
@@ -19,7 +20,7 @@ namespace tbv {
 struct IngestOptions {
   IngestSettings settings;
   std::vector<std::string> required_cameras;
-  bool require_camera_images = true;
+  bool require_camera_images = option_default<bool>("ingest.require_camera_images");
   /// official: a log listed in official_frames_file gets exactly its official frames (unlisted
   /// logs: computed); computed: always selected by frame_spacing_m, and the record says how many
   /// differ from the official list when the log is listed.

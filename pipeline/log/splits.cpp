@@ -78,9 +78,9 @@ std::vector<std::string> synthetic_val_ids(std::vector<std::string> train_ids) {
 SplitPolicy SplitPolicy::from_config(const Config& config) {
   SplitPolicy policy;
   const std::string where = config.origin();
-  const std::string list = config.get_or<std::string>("splits.official_list", "");
+  const std::string list = config.option<std::string>("splits.official_list");
   if (!list.empty()) policy.official = OfficialSplits::load(resolve_config_file(config, list));
-  const std::string unlisted = config.get_or<std::string>("splits.unlisted", "default_split");
+  const std::string unlisted = config.option<std::string>("splits.unlisted");
   if (unlisted == "default_split") {
     policy.unlisted = Unlisted::DefaultSplit;
   } else if (unlisted == "fail") {
@@ -88,10 +88,10 @@ SplitPolicy SplitPolicy::from_config(const Config& config) {
   } else {
     fail(where, "splits.unlisted must be default_split or fail, not '{}'", unlisted);
   }
-  policy.default_split = config.get_or<std::string>("shard.default_split", policy.default_split);
+  policy.default_split = config.option<std::string>("shard.default_split");
   TBV_CHECK(is_split_name(policy.default_split), where,
             "shard.default_split must be train, val or test, not '{}'", policy.default_split);
-  policy.synthetic_val = config.get_or<bool>("splits.synthetic_val", false);
+  policy.synthetic_val = config.option<bool>("splits.synthetic_val");
   if (policy.synthetic_val) {
     TBV_CHECK(!policy.official.file.empty(), where,
               "splits.synthetic_val needs splits.official_list (it splits the list's train ids)");

@@ -22,6 +22,7 @@
 #include <vector>
 
 #include "core/config.h"
+#include "core/options.h"
 
 namespace tbv {
 
@@ -47,7 +48,7 @@ struct SplitPolicy {
   OfficialSplits official;  // empty when splits.official_list is ""
   enum class Unlisted { DefaultSplit, Fail } unlisted = Unlisted::DefaultSplit;
   std::string default_split = "train";
-  bool synthetic_val = false;
+  bool synthetic_val = option_default<bool>("splits.synthetic_val");
   std::set<std::string, std::less<>> synthetic_val_set;  // filled when synthetic_val
 
   static SplitPolicy from_config(const Config& config);

@@ -75,19 +75,15 @@ nlohmann::json sidecar(const StageContext& context, const GroundMeshOptions& opt
 
 GroundMeshOptions GroundMeshOptions::from_config(const Config& config) {
   GroundMeshOptions options;
-  options.cell_m = config.get<double>("groundmesh.cell_m");
-  options.half_extent_m = config.get<double>("groundmesh.frame_neighbourhood_m");
-  options.edge = parse_mesh_edge(config.get<std::string>("groundmesh.edge"), config.origin());
-  options.draco.position_bits = config.get<int>("groundmesh.draco_position_bits");
-  options.draco.max_error_m = config.get<double>("groundmesh.max_error_m");
-  options.draco.encoding_speed =
-      config.get_or<int>("groundmesh.draco_encoding_speed", options.draco.encoding_speed);
-  options.draco.decoding_speed =
-      config.get_or<int>("groundmesh.draco_decoding_speed", options.draco.decoding_speed);
-  options.draco.method = parse_draco_method(
-      config.get_or<std::string>("groundmesh.draco_method", "edgebreaker"), config.origin());
-  TBV_CHECK(options.draco.position_bits >= 0 && options.draco.position_bits <= 30, config.origin(),
-            "groundmesh.draco_position_bits must be 0 (auto) or 1..30, got {}", options.draco.position_bits);
+  options.cell_m = config.option<double>("groundmesh.cell_m");
+  options.half_extent_m = config.option<double>("groundmesh.frame_neighbourhood_m");
+  options.edge = parse_mesh_edge(config.option<std::string>("groundmesh.edge"), config.origin());
+  options.draco.position_bits = config.option<int>("groundmesh.draco_position_bits");
+  options.draco.max_error_m = config.option<double>("groundmesh.max_error_m");
+  options.draco.encoding_speed = config.option<int>("groundmesh.draco_encoding_speed");
+  options.draco.decoding_speed = config.option<int>("groundmesh.draco_decoding_speed");
+  options.draco.method =
+      parse_draco_method(config.option<std::string>("groundmesh.draco_method"), config.origin());
   return options;
 }
 

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "core/config.h"
+#include "core/options.h"
 #include "core/stage_runner.h"
 #include "formats/draco_mesh.h"
 #include "log/ingest_shard.h"
@@ -25,8 +26,9 @@ inline constexpr int kGroundMeshSchemaVersion = 1;
 
 /// The `groundmesh:` config section.
 struct GroundMeshOptions {
-  double cell_m = 1.0;
-  double half_extent_m = 25.0;  // groundmesh.frame_neighbourhood_m
+  double cell_m = option_default<double>("groundmesh.cell_m");
+  double half_extent_m =
+      option_default<double>("groundmesh.frame_neighbourhood_m");  // groundmesh.frame_neighbourhood_m
   MeshEdge edge = MeshEdge::extend;
   DracoOptions draco;
   static GroundMeshOptions from_config(const Config& config);

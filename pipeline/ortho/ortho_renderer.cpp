@@ -264,21 +264,11 @@ std::string to_string(GapFill fill) {
 namespace {
 
 /// ortho.max_range_m: crop | none | metres (see OrthoOptions::max_range_m).
-double range_limit(const Config& config, const std::string& where) {
-  const double half_extent = config.get_or<double>("bev.half_extent_m", 20.0);
-  const double crop = std::sqrt(2.0) * half_extent + kCropRangeMarginM;
-  if (!config.has("ortho.max_range_m")) return crop;
-  const nlohmann::json& value = config.at("ortho.max_range_m");
-  if (value.is_string()) {
-    const std::string rule = value.get<std::string>();
-    if (rule == "crop") return crop;
-    if (rule == "none") return std::numeric_limits<double>::infinity();
-    fail(where, "key 'ortho.max_range_m' must be crop, none or a number of metres (got '{}')", rule);
-  }
-  const double metres = config.get<double>("ortho.max_range_m");
-  TBV_CHECK(std::isfinite(metres) && metres > 0, where,
-            "key 'ortho.max_range_m' must be crop, none or a positive number of metres");
-  return metres;
+double range_limit(const Config& config) {
+  const nlohmann::json& value = config.option_value("ortho.max_range_m");  // checked: a word or > 0
+  if (value == "crop") return std::sqrt(2.0) * config.option<double>("bev.half_extent_m") + kCropRangeMarginM;
+  if (value == "none") return std::numeric_limits<double>::infinity();
+  return value.get<double>();
 }
 
 }  // namespace
@@ -286,37 +276,24 @@ double range_limit(const Config& config, const std::string& where) {
 OrthoOptions OrthoOptions::from_config(const Config& config) {
   OrthoOptions o;
   const std::string& where = config.origin();
-  o.mode = parse_ortho_mode(config.get_or<std::string>("ortho.mode", "raycast"), where);
-  o.ring_buffer_per_camera = config.get_or<int>("ortho.ring_buffer_per_camera", o.ring_buffer_per_camera);
-  o.max_range_m = range_limit(config, where);
-  o.fill = parse_gap_fill(config.get_or<std::string>("ortho.fill", "closing"), where);
-  o.min_range_m = config.get_or<double>("ortho.min_range_m", o.min_range_m);
-  o.ground_filter_threshold_m =
-      config.get_or<double>("ortho.ground_filter_threshold_m", o.ground_filter_threshold_m);
-  o.ground_filter = config.get_or<bool>("ortho.ground_filter", o.ground_filter);
-  o.hole_fill_max_px = config.get_or<int>("ortho.hole_fill_max_px", o.hole_fill_max_px);
-  o.output_format = config.get_or<std::string>("ortho.output_format", o.output_format);
-  o.jpeg_quality = config.get_or<int>("ortho.jpeg_quality", o.jpeg_quality);
-  o.decode_scale = config.get_or<int>("ortho.decode_scale", o.decode_scale);
-  o.mask_dir = config.get_or<std::string>("ortho.mask_dir", o.mask_dir);
-  o.occlusion_epsilon_m = config.get_or<double>("ortho.occlusion_epsilon_m", o.occlusion_epsilon_m);
-  TBV_CHECK(o.ring_buffer_per_camera >= 1 && o.ring_buffer_per_camera <= 1000, where,
-            "key 'ortho.ring_buffer_per_camera' must be in 1..1000");
+  o.mode = parse_ortho_mode(config.option<std::string>("ortho.mode"), where);
+  o.ring_buffer_per_camera = config.option<int>("ortho.ring_buffer_per_camera");
+  o.max_range_m = range_limit(config);
+  o.fill = parse_gap_fill(config.option<std::string>("ortho.fill"), where);
+  o.min_range_m = config.option<double>("ortho.min_range_m");
+  o.ground_filter_threshold_m = config.option<double>("ortho.ground_filter_threshold_m");
+  o.ground_filter = config.option<bool>("ortho.ground_filter");
+  o.hole_fill_max_px = config.option<int>("ortho.hole_fill_max_px");
+  o.output_format = config.option<std::string>("ortho.output_format");
+  o.jpeg_quality = config.option<int>("ortho.jpeg_quality");
+  o.decode_scale = config.option<int>("ortho.decode_scale");
+  o.mask_dir = config.option<std::string>("ortho.mask_dir");
+  o.occlusion_epsilon_m = config.option<double>("ortho.occlusion_epsilon_m");
   TBV_CHECK(std::isfinite(o.min_range_m) && o.min_range_m > 0 && o.min_range_m < o.max_range_m, where,
             "key 'ortho.min_range_m' must be in (0, max_range_m)");
-  TBV_CHECK(std::isfinite(o.ground_filter_threshold_m) && o.ground_filter_threshold_m >= 0, where,
-            "key 'ortho.ground_filter_threshold_m' must be >= 0");
-  TBV_CHECK(o.hole_fill_max_px >= 0 && o.hole_fill_max_px <= 64, where,
-            "key 'ortho.hole_fill_max_px' must be in 0..64");
-  TBV_CHECK(o.output_format == "jpg" || o.output_format == "png", where,
-            "key 'ortho.output_format' must be jpg or png (got '{}')", o.output_format);
-  TBV_CHECK(o.jpeg_quality >= 1 && o.jpeg_quality <= 100, where,
-            "key 'ortho.jpeg_quality' must be in 1..100");
   TBV_CHECK(o.decode_scale == 0 || o.decode_scale == 1 || o.decode_scale == 2 || o.decode_scale == 4 ||
                 o.decode_scale == 8,
             where, "key 'ortho.decode_scale' must be 0 (auto), 1, 2, 4 or 8");
-  TBV_CHECK(std::isfinite(o.occlusion_epsilon_m) && o.occlusion_epsilon_m >= 0, where,
-            "key 'ortho.occlusion_epsilon_m' must be >= 0");
   return o;
 }
 

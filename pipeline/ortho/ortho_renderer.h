@@ -31,6 +31,7 @@
 #include <string>
 #include <vector>
 
+#include "core/options.h"
 #include "geometry/pinhole_camera.h"
 #include "geometry/se3.h"
 #include "geometry/triangle_mesh.h"
@@ -63,22 +64,26 @@ inline constexpr double kCropRangeMarginM = 5.0;
 /// The `ortho:` config section.
 struct OrthoOptions {
   OrthoMode mode = OrthoMode::raycast;
-  int ring_buffer_per_camera = 10;
+  int ring_buffer_per_camera = option_default<int>("ortho.ring_buffer_per_camera");
   // camera centre -> ground point, Euclidean (3-D). ortho.max_range_m: crop (default) = every
   // point of the frame's crop is in range, sqrt(2) * bev.half_extent_m + kCropRangeMarginM
   // (33.3 m at 20 m); none = +infinity (no cut: the ground mesh bounds the rays, as in the
   // reference); or a number of metres.
-  double max_range_m = std::sqrt(2.0) * 20.0 + kCropRangeMarginM;
-  double min_range_m = 0.01;  // tnear: hits at or behind the camera are impossible
-  double ground_filter_threshold_m = 0.3;
-  bool ground_filter = true;  // needs a GroundRaster
+  double max_range_m = std::sqrt(2.0) * 20.0 + kCropRangeMarginM;  // crop at the default canvas
+  double min_range_m =
+      option_default<double>("ortho.min_range_m");  // tnear: hits at or behind the camera are impossible
+  double ground_filter_threshold_m = option_default<double>("ortho.ground_filter_threshold_m");
+  bool ground_filter = option_default<bool>("ortho.ground_filter");  // needs a GroundRaster
   GapFill fill = GapFill::closing;
-  int hole_fill_max_px = 8;           // closing: 0 = no hole filling
-  std::string output_format = "jpg";  // jpg | png
-  int jpeg_quality = 90;
-  int decode_scale = 0;               // 0 = auto per camera (see decode_scale_for), else 1, 2, 4, 8
-  std::string mask_dir = "masks";     // relative to the config file's folder; "" = no masks
-  double occlusion_epsilon_m = 0.01;  // inverse: the occlusion ray stops this short of the point
+  int hole_fill_max_px = option_default<int>("ortho.hole_fill_max_px");  // closing: 0 = no hole filling
+  std::string output_format = option_default<std::string>("ortho.output_format");  // jpg | png
+  int jpeg_quality = option_default<int>("ortho.jpeg_quality");
+  int decode_scale = option_default<int>(
+      "ortho.decode_scale");  // 0 = auto per camera (see decode_scale_for), else 1, 2, 4, 8
+  std::string mask_dir =
+      option_default<std::string>("ortho.mask_dir");  // relative to the config file's folder; "" = no masks
+  double occlusion_epsilon_m = option_default<double>(
+      "ortho.occlusion_epsilon_m");  // inverse: the occlusion ray stops this short of the point
 
   static OrthoOptions from_config(const Config& config);
 };

@@ -1,6 +1,5 @@
 #include "perturb/perturb_options.h"
 
-#include <cmath>
 #include <string>
 
 #include "core/config.h"
@@ -9,19 +8,10 @@
 namespace tbv {
 namespace {
 
-int at_least(const Config& config, const char* key, int fallback, int minimum) {
-  const int value = config.get_or<int>(key, fallback);
-  TBV_CHECK(value >= minimum && value <= 1'000'000, config.origin(),
-            "key '{}' must be in {}..1000000 (got {})", key, minimum, value);
-  return value;
-}
-
 BikeLaneStyle parse_bike_lane_style(const Config& config) {
-  const std::string text = config.get_or<std::string>("perturb.bike_lane_style", "split_lane");
-  if (text == "split_lane") return BikeLaneStyle::SplitLane;
-  if (text == "reference_overlay") return BikeLaneStyle::ReferenceOverlay;
-  fail(config.origin(), "key 'perturb.bike_lane_style' must be split_lane or reference_overlay (got '{}')",
-       text);
+  return config.option<std::string>("perturb.bike_lane_style") == "split_lane"
+             ? BikeLaneStyle::SplitLane
+             : BikeLaneStyle::ReferenceOverlay;
 }
 
 }  // namespace
@@ -32,29 +22,23 @@ std::string_view to_string(BikeLaneStyle style) {
 
 PerturbOptions PerturbOptions::from_config(const Config& config) {
   PerturbOptions o;
-  o.nonfringe_m = config.positive_or("perturb.fringe_m", o.nonfringe_m);
-  o.walk_length = at_least(config, "perturb.walk_length", o.walk_length, 1);
-  o.bike_lane_walk_length = at_least(config, "perturb.bike_lane_walk_length", o.bike_lane_walk_length, 1);
-  o.max_attempts = at_least(config, "perturb.max_attempts", o.max_attempts, 1);
-  o.crosswalk_intersection_weight =
-      config.positive_or("perturb.crosswalk_intersection_weight", o.crosswalk_intersection_weight);
-  o.crosswalk_other_weight = config.positive_or("perturb.crosswalk_other_weight", o.crosswalk_other_weight);
-  o.crosswalk_centerline_points =
-      at_least(config, "perturb.crosswalk_centerline_points", o.crosswalk_centerline_points, 3);
-  o.crosswalk_width_mean_m = config.positive_or("perturb.crosswalk_width_mean_m", o.crosswalk_width_mean_m);
-  o.crosswalk_width_sigma_m =
-      config.get_or<double>("perturb.crosswalk_width_sigma_m", o.crosswalk_width_sigma_m);
-  TBV_CHECK(std::isfinite(o.crosswalk_width_sigma_m) && o.crosswalk_width_sigma_m >= 0.0, config.origin(),
-            "key 'perturb.crosswalk_width_sigma_m' must be >= 0 (got {})", o.crosswalk_width_sigma_m);
-  o.crosswalk_width_min_m = config.positive_or("perturb.crosswalk_width_min_m", o.crosswalk_width_min_m);
-  o.crosswalk_width_max_m = config.positive_or("perturb.crosswalk_width_max_m", o.crosswalk_width_max_m);
+  o.nonfringe_m = config.option<double>("perturb.fringe_m");
+  o.walk_length = config.option<int>("perturb.walk_length");
+  o.bike_lane_walk_length = config.option<int>("perturb.bike_lane_walk_length");
+  o.max_attempts = config.option<int>("perturb.max_attempts");
+  o.crosswalk_intersection_weight = config.option<double>("perturb.crosswalk_intersection_weight");
+  o.crosswalk_other_weight = config.option<double>("perturb.crosswalk_other_weight");
+  o.crosswalk_centerline_points = config.option<int>("perturb.crosswalk_centerline_points");
+  o.crosswalk_width_mean_m = config.option<double>("perturb.crosswalk_width_mean_m");
+  o.crosswalk_width_sigma_m = config.option<double>("perturb.crosswalk_width_sigma_m");
+  o.crosswalk_width_min_m = config.option<double>("perturb.crosswalk_width_min_m");
+  o.crosswalk_width_max_m = config.option<double>("perturb.crosswalk_width_max_m");
   TBV_CHECK(o.crosswalk_width_min_m <= o.crosswalk_width_max_m, config.origin(),
             "perturb.crosswalk_width_min_m ({}) must be <= perturb.crosswalk_width_max_m ({})",
             o.crosswalk_width_min_m, o.crosswalk_width_max_m);
-  o.crosswalk_max_iou = config.positive_or("perturb.crosswalk_max_iou", o.crosswalk_max_iou);
+  o.crosswalk_max_iou = config.option<double>("perturb.crosswalk_max_iou");
   o.bike_lane_style = parse_bike_lane_style(config);
-  o.structure_change_allows_implicit =
-      config.get_or<bool>("perturb.structure_change_allows_implicit", o.structure_change_allows_implicit);
+  o.structure_change_allows_implicit = config.option<bool>("perturb.structure_change_allows_implicit");
   return o;
 }
 

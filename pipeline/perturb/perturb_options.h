@@ -3,6 +3,7 @@
 // docs/method.md §7, the deviations docs/stages/perturb.md).
 #include <string_view>
 
+#include "core/options.h"
 #include "map/local_map.h"
 
 namespace tbv {
@@ -17,23 +18,24 @@ enum class BikeLaneStyle {
 std::string_view to_string(BikeLaneStyle style);
 
 struct PerturbOptions {
-  double nonfringe_m = 15.0;  // perturb.fringe_m: "non-fringe" = a sample within this (l-inf)
-  int walk_length = 3;        // successor walk for the marking changes
-  int bike_lane_walk_length = 5;
-  int max_attempts = 100;  // every type gives up (status impossible) after this many
-  double crosswalk_intersection_weight = 0.9;
-  double crosswalk_other_weight = 0.2;
-  int crosswalk_centerline_points = 50;
-  double crosswalk_width_mean_m = 3.5;
-  double crosswalk_width_sigma_m = 1.0;
-  double crosswalk_width_min_m = 2.0;
-  double crosswalk_width_max_m = 4.0;
-  double crosswalk_max_iou = 0.05;
-  BikeLaneStyle bike_lane_style = BikeLaneStyle::SplitLane;
-  bool structure_change_allows_implicit = true;
+  // Defaults: the declarations of core/option_table.cpp.
+  double nonfringe_m = option_default<double>("perturb.fringe_m");  // "non-fringe" = within this (l-inf)
+  int walk_length = option_default<int>("perturb.walk_length");     // successor walk of the marking changes
+  int bike_lane_walk_length = option_default<int>("perturb.bike_lane_walk_length");
+  int max_attempts = option_default<int>("perturb.max_attempts");  // then a type is impossible
+  double crosswalk_intersection_weight = option_default<double>("perturb.crosswalk_intersection_weight");
+  double crosswalk_other_weight = option_default<double>("perturb.crosswalk_other_weight");
+  int crosswalk_centerline_points = option_default<int>("perturb.crosswalk_centerline_points");
+  double crosswalk_width_mean_m = option_default<double>("perturb.crosswalk_width_mean_m");
+  double crosswalk_width_sigma_m = option_default<double>("perturb.crosswalk_width_sigma_m");
+  double crosswalk_width_min_m = option_default<double>("perturb.crosswalk_width_min_m");
+  double crosswalk_width_max_m = option_default<double>("perturb.crosswalk_width_max_m");
+  double crosswalk_max_iou = option_default<double>("perturb.crosswalk_max_iou");
+  BikeLaneStyle bike_lane_style = BikeLaneStyle::SplitLane;  // option perturb.bike_lane_style
+  bool structure_change_allows_implicit = option_default<bool>("perturb.structure_change_allows_implicit");
 
-  /// Reads perturb.* (every key optional, defaults above); tbv::Error naming the config and the
-  /// key for an invalid value.
+  /// Reads perturb.* (every key optional); tbv::Error naming the config and the key for an
+  /// invalid value.
   static PerturbOptions from_config(const Config& config);
 };
 

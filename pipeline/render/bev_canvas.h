@@ -18,6 +18,8 @@
 
 #include <cstdint>
 
+#include "core/options.h"
+
 namespace tbv {
 
 class Config;
@@ -30,8 +32,8 @@ enum class CentreRule : std::uint8_t {
 
 /// The `bev:` config section plus the `rasterize.reference_window_offset` switch.
 struct BevCanvasSpec {
-  double resolution_m_per_px = 0.02;
-  double half_extent_m = 20.0;
+  double resolution_m_per_px = option_default<double>("bev.resolution_m_per_px");
+  double half_extent_m = option_default<double>("bev.half_extent_m");
   CentreRule centre_rule = CentreRule::Snapped;
 
   /// Reads bev.resolution_m_per_px, bev.half_extent_m and (if present)

@@ -12,6 +12,7 @@
 #include <cstdint>
 #include <map>
 
+#include "core/options.h"
 #include "map/local_map.h"
 #include "map/vector_map.h"
 #include "render/bev_canvas.h"
@@ -33,16 +34,20 @@ using RenderFlags = std::map<std::int64_t, LaneRenderFlags>;
 
 /// The `rasterize:` config section (lengths in metres, converted with the canvas resolution).
 struct MapRasterOptions {
-  double line_width_m = 0.12;           // single lines: 6 px at 2 cm
-  double double_line_width_m = 0.24;    // each line of a double mark: 12 px
-  double double_line_offset_m = 0.152;  // +-7.6 px: centre spacing 15.2 px, gap ~3 px
-  double dash_length_m = 1.0;
-  double dash_gap_m = 1.0;
-  double crosswalk_stripe_m = 0.5;
-  double stop_line_width_m = 0.5;  // 25 px
-  bool draw_stop_lines = true;
-  int boundary_samples = 100;  // boundaries resampled by arc length before styling
-  bool anti_alias = true;      // false: hard 8-connected edges (for comparisons)
+  double line_width_m = option_default<double>("rasterize.line_width_m");  // single lines: 6 px at 2 cm
+  double double_line_width_m =
+      option_default<double>("rasterize.double_line_width_m");  // each line of a double mark: 12 px
+  double double_line_offset_m = option_default<double>(
+      "rasterize.double_line_offset_m");  // +-7.6 px: centre spacing 15.2 px, gap ~3 px
+  double dash_length_m = option_default<double>("rasterize.dash_length_m");
+  double dash_gap_m = option_default<double>("rasterize.dash_gap_m");
+  double crosswalk_stripe_m = option_default<double>("rasterize.crosswalk_stripe_m");
+  double stop_line_width_m = option_default<double>("rasterize.stop_line_width_m");  // 25 px
+  bool draw_stop_lines = option_default<bool>("rasterize.draw_stop_lines");
+  int boundary_samples =
+      option_default<int>("rasterize.boundary_samples");  // boundaries resampled by arc length before styling
+  bool anti_alias =
+      option_default<bool>("rasterize.anti_alias");  // false: hard 8-connected edges (for comparisons)
 
   /// Reads rasterize.* (every key optional, defaults above); tbv::Error for invalid values.
   static MapRasterOptions from_config(const Config& config);

@@ -47,7 +47,7 @@ json labels_json(const AnnotatedLog& log, const IngestShard& shard, LabelRule ru
 /// Writes labels.json when labels.annotations names a file that has this log; returns whether
 /// it did, and adds the annotation file to the inputs.
 bool write_labels(const StageContext& context, const IngestShard& shard, StageOutcome& outcome) {
-  const std::string path = context.config.get_or<std::string>("labels.annotations", "");
+  const std::string path = context.config.option<std::string>("labels.annotations");
   if (path.empty()) return false;
   const fs::path file = fs::absolute(path);
   const AnnotationSet set = load_annotations(file);
@@ -65,7 +65,7 @@ bool write_labels(const StageContext& context, const IngestShard& shard, StageOu
 }  // namespace
 
 EntityOrder map_entity_order(const Config& config) {
-  return parse_entity_order(config.get_or<std::string>("rasterize.entity_order", "id"), config.origin());
+  return parse_entity_order(config.option<std::string>("rasterize.entity_order"), config.origin());
 }
 
 MapStageInputs load_map_stage_inputs(const StageContext& context, EntityOrder order) {

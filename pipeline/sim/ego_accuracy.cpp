@@ -579,9 +579,9 @@ json measure_ego_accuracy(const fs::path& out_root, const fs::path& truth_dir, c
                           const Config& config, const fs::path& unoccluded_out_root) {
   EgoAccuracyOptions options;
   options.unoccluded_out_root = unoccluded_out_root;
-  options.camera = config.get_or<std::string>("egoview.camera", options.camera);
-  options.slack_m = config.get_or<double>("egoview.slack_m", options.slack_m);
-  options.slack_min_range_m = config.get_or<double>("egoview.slack_min_range_m", options.slack_min_range_m);
+  options.camera = config.option<std::string>("egoview.camera");
+  options.slack_m = config.option<double>("egoview.slack_m");
+  options.slack_min_range_m = config.option<double>("egoview.slack_min_range_m");
   return measure_ego_accuracy(out_root, truth_dir, log_dir, options);
 }
 
@@ -632,7 +632,7 @@ json measure_ego_accuracy(const fs::path& out_root, const fs::path& truth_dir, c
     fj["timestamp_ns"] = ts;
     fj["camera_timestamp_ns"] = cam_ts;
     fj["corners"] = std::move(corners);
-    spdlog::info("{} frame {}: markings on paint {:.3f} of {} px, occluded {} (drawn {})", log_id, ts,
+    spdlog::debug("{} frame {}: markings on paint {:.3f} of {} px, occluded {} (drawn {})", log_id, ts,
                  fj["marking_on_paint"].get<double>(), m.rendered, occ.occluded, occ.drawn);
     out["frames"].push_back(std::move(fj));
     all.add(m);

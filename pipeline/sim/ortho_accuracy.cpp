@@ -14,6 +14,7 @@
 #include "core/manifest.h"
 #include "core/stage_outputs.h"
 #include "core/stage_runner.h"
+#include "core/tool_cli.h"
 #include "core/version.h"
 #include "formats/image_io.h"
 #include "log/ingest_shard.h"
@@ -156,9 +157,9 @@ std::vector<FrameAccuracy> measure_ortho_accuracy(const fs::path& out_root, cons
     acc.offset_px = std::hypot(shift.x, shift.y);
     acc.after_warmup = static_cast<int>(results.size()) >= options.warmup_frames;
     results.push_back(acc);
-    spdlog::info("{} frame {}: coverage {:.1f} % (beyond {} m {:.1f} %), PSNR {:.2f} dB, offset {:.3f} px",
-                 log_id, ts, 100 * acc.coverage, kCornerRangeM, 100 * acc.corner_coverage, acc.psnr_db,
-                 acc.offset_px);
+    spdlog::debug("{} frame {}: coverage {:.1f} % (beyond {} m {:.1f} %), PSNR {:.2f} dB, offset {:.3f} px",
+                  log_id, ts, 100 * acc.coverage, kCornerRangeM, 100 * acc.corner_coverage, acc.psnr_db,
+                  acc.offset_px);
   }
   return results;
 }
@@ -213,36 +214,35 @@ json accuracy_to_json(const std::string& log_id, const std::vector<FrameAccuracy
 }
 
 int run_accuracy_main(int argc, char** argv) {
-  CLI::App app(
-      "Measures the views a run made of a simulated log against the simulator's ground truth and prints "
-      "one JSON object (\"views\" lists what was measured). BEV, when tbv-ortho completed: per-frame "
-      "coverage (valid share of the ground), corner_coverage (the same beyond 25 m from the ego), PSNR "
-      "over observed pixels (psnr_db) and registration offset (offset_px, phase correlation), with their "
-      "means. Ego view, when tbv-egoview completed: the map's accuracy (\"egoview\", "
-      "ego_marking_on_paint, ego_corner_offset_px; see sim/ego_accuracy.h).",
-      "tbv-accuracy");
-  std::string out_root, truth_dir, log_dir, config_path, write_path, unoccluded_out;
+  ToolCli cli(
+      {"tbv-accuracy",
+       "Measures the views a run made of a simulated log against the simulator's ground truth and "
+       "prints one JSON object (\"views\" lists what was measured). BEV, when tbv-ortho completed: "
+       "per-frame coverage (valid share of the ground), corner_coverage (the same beyond 25 m from the "
+       "ego), PSNR over observed pixels (psnr_db) and registration offset (offset_px, phase "
+       "correlation), with their means. Ego view, when tbv-egoview completed: the map's accuracy "
+       "(\"egoview\", ego_marking_on_paint, ego_corner_offset_px; see sim/ego_accuracy.h). --config "
+       "is the config the run used.",
+       {"bev", "rasterize", "egoview"},
+       /*threads=*/true});
+  std::string out_root, truth_dir, log_dir, write_path, unoccluded_out;
   AccuracyOptions options;
+  CLI::App& app = cli.app();
   app.add_option("--out", out_root, "Output root of the pipeline run (OUT/<log_id>/ingest, ortho, egoview)")
       ->required();
   app.add_option("--truth", truth_dir, "The log's ground-truth folder LOGS_ROOT/<log_id>.truth")->required();
-  app.add_option("--config", config_path, "Config the run used (bev section; default configs/default.yaml)");
   app.add_option("--warmup-frames", options.warmup_frames, "Frames excluded from mean_after_warmup");
   app.add_option(
       "--ego-unoccluded-out", unoccluded_out,
       "Output root of a tbv-egoview run with egoview.occlusion=false (ego_occluded_marking_drawn)");
   app.add_option("--write", write_path, "Also write the JSON to this file (atomically)");
   app.add_option("log", log_dir, "The raw log folder (its name is the log id)")->required();
-  app.set_version_flag("--version", std::string(kToolVersion));
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    return app.exit(e) == 0 ? 0 : 2;
-  }
-  init_logging("tbv-accuracy", Verbosity::Quiet);
-  try {
-    const Config config =
-        Config::load_file(config_path.empty() ? default_config_path() : fs::path(config_path));
+  app.footer(
+      "Exit status: 0 on success, 1 when the run or the truth cannot be read, 2 on usage errors, 3 "
+      "when --write cannot be written.");
+  if (const auto done = cli.parse(argc, argv)) return *done;
+  return cli.run([&] {
+    const Config& config = cli.config();
     fs::path dir = log_dir;
     if (dir.filename().empty()) dir = dir.parent_path();
     const std::string log_id = dir.filename().string();
@@ -271,11 +271,8 @@ int run_accuracy_main(int argc, char** argv) {
     }
     std::printf("%s\n", result.dump(2).c_str());
     if (!write_path.empty()) write_file_atomic(write_path, result.dump(2) + "\n");
-    return 0;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "tbv-accuracy: error: %s\n", e.what());
-    return 1;
-  }
+    return kExitOk;
+  });
 }
 
 }  // namespace tbv

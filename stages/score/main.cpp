@@ -10,6 +10,7 @@
 
 #include "core/error.h"
 #include "core/files.h"
+#include "core/tool_cli.h"
 #include "labels/scoring.h"
 
 namespace {
@@ -30,7 +31,8 @@ PRED.json    a JSON list, one object per frame:
 Frames are matched by (log_id, timestamp_ns). Changed = is_match false.
 mAcc = mean of the accuracy on changed frames and on unchanged frames; a class without
 frames has no accuracy (printed as nan, JSON null) and then mAcc is nan too.
-Exit status: 0 on success, 1 on input errors (one line naming the file), 2 on usage errors.)";
+Exit status: 0 on success, 1 on input errors (one line naming the file), 2 on usage errors,
+3 when --json cannot be written.)";
 
 std::string fraction(double x) {
   return std::isnan(x) ? std::string("nan") : fmt::format("{:.4f}", x);
@@ -64,10 +66,11 @@ void print_report(const tbv::ScoreReport& report) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  CLI::App app{kDescription, "tbv-score"};
+  tbv::ToolCli cli({"tbv-score", kDescription, {}, false});
   std::string labels_path, predictions_path, json_path, rule_name = "reference";
   std::optional<double> threshold;
   bool allow_missing = false;
+  CLI::App& app = cli.app();
   app.add_option("--labels", labels_path, "LABELS.json (see above)")->required();
   app.add_option("--predictions", predictions_path, "PRED.json (see above)")->required();
   app.add_option("--rule", rule_name,
@@ -78,14 +81,8 @@ int main(int argc, char** argv) {
   app.add_flag("--allow-missing", allow_missing,
                "score only the frames that have a prediction instead of failing");
   app.add_option("--json", json_path, "also write the report as JSON to this file");
-  try {
-    app.parse(argc, argv);
-  } catch (const CLI::ParseError& e) {
-    const int code = app.exit(e);  // prints --help, or the usage error
-    return code == 0 ? 0 : 2;
-  }
-
-  try {
+  if (const auto done = cli.parse(argc, argv)) return *done;
+  return cli.run([&] {
     const tbv::LabelRule rule = rule_name == "paper" ? tbv::LabelRule::paper : tbv::LabelRule::reference;
     const auto labels = tbv::load_scoring_labels(labels_path);
     const auto predictions = tbv::load_predictions(predictions_path, threshold);
@@ -94,13 +91,10 @@ int main(int argc, char** argv) {
     if (!json_path.empty())
       tbv::write_file_atomic(json_path, tbv::score_report_to_json(report).dump(2) + "\n");
     if (!report.missing_predictions.empty() && !allow_missing) {
-      std::fprintf(stderr, "tbv-score: %s: %zu labelled frame(s) have no prediction (use --allow-missing)\n",
-                   predictions_path.c_str(), report.missing_predictions.size());
-      return 1;
+      cli.error(fmt::format("{}: {} labelled frame(s) have no prediction (use --allow-missing)",
+                            predictions_path, report.missing_predictions.size()));
+      return tbv::kExitInputFailed;
     }
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "tbv-score: %s\n", e.what());
-    return 1;
-  }
-  return 0;
+    return tbv::kExitOk;
+  });
 }

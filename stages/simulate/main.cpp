@@ -2,29 +2,32 @@
 // See docs/stages/simulate.md.
 #include <CLI/CLI.hpp>
 #include <spdlog/spdlog.h>
-#include <tbb/global_control.h>
 
 #include <cstdio>
 #include <iostream>
-#include <memory>
 
 #include "core/config.h"
 #include "core/error.h"
-#include "core/logging.h"
+#include "core/tool_cli.h"
 #include "sim/log_simulator.h"
 
 int main(int argc, char** argv) {
-  CLI::App app{
-      "tbv-simulate: simulate a log (7 ring cameras, 2 LiDARs, poses, calibration, vector map, ground "
-      "raster) in\n"
-      "the exact AV2/TbV layout, plus LOGS_ROOT/<log_id>.truth/ (truth.json, annotations.json, "
-      "orthophoto.png).\n"
-      "Deterministic: the same options give byte-identical files for any --threads. Prints the log id last."};
+  // The simulator's --config is its own schema (configs/sim.yaml), not the pipeline's declared
+  // options, so it is an option of this program rather than the shared --config.
+  tbv::ToolCli cli(
+      {"tbv-simulate",
+       "tbv-simulate: simulate a log (7 ring cameras, 2 LiDARs, poses, calibration, vector map, "
+       "ground raster) in\nthe exact AV2/TbV layout, plus LOGS_ROOT/<log_id>.truth/ (truth.json, "
+       "annotations.json, orthophoto.png).\nDeterministic: the same options give byte-identical "
+       "files for any --threads. Prints the log id last.",
+       {},
+       /*threads=*/true});
   tbv::sim::SimOptions o;
   std::string out_root, from_log, config_path;
   double duration = 0, az_step = 0;
-  int jpeg_quality = 0, threads = 0;
+  int jpeg_quality = 0;
   std::uint64_t seed = 1;
+  CLI::App& app = cli.app();
   app.add_option("--out", out_root,
                  "LOGS_ROOT: the log goes to LOGS_ROOT/<log_id>/, the truth to LOGS_ROOT/<log_id>.truth/")
       ->required();
@@ -45,11 +48,11 @@ int main(int argc, char** argv) {
   app.add_option("--lidar-azimuth-step-deg", az_step,
                  "LiDAR azimuth step in degrees (default sim.lidar.azimuth_step_deg = 0.8)");
   app.add_option("--jpeg-quality", jpeg_quality, "JPEG quality 1..100 (default sim.jpeg_quality = 75)");
-  app.add_option("--threads", threads,
-                 "worker threads (default: all cores); the output does not depend on it");
-  CLI11_PARSE(app, argc, argv);
-  try {
-    tbv::init_logging("tbv-simulate", tbv::Verbosity::Normal);
+  app.footer(
+      "Exit status: 0 on success, 1 when the log cannot be simulated (a bad --from-log log, a bad "
+      "simulator config), 2 on usage errors, 3 when LOGS_ROOT cannot be written.");
+  if (const auto done = cli.parse(argc, argv)) return *done;
+  return cli.run([&] {
     if (!config_path.empty()) tbv::sim::apply_config(tbv::Config::load_file(config_path), o);
     o.out_root = out_root;
     if (!from_log.empty()) o.from_log = from_log;
@@ -57,10 +60,6 @@ int main(int argc, char** argv) {
     if (duration > 0) o.duration_s = duration;
     if (az_step > 0) o.lidar.azimuth_step_deg = az_step;
     if (jpeg_quality > 0) o.jpeg_quality = jpeg_quality;
-    std::unique_ptr<tbb::global_control> limit;
-    if (threads > 0)
-      limit = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism,
-                                                    static_cast<std::size_t>(threads));
     const auto result = tbv::sim::simulate_log(o);
     spdlog::info(
         "{}: {} camera images ({:.1f} ms each), {} LiDAR sweeps, {} rays re-cast after slipping through the "
@@ -68,12 +67,6 @@ int main(int argc, char** argv) {
         result.log_id, result.camera_images, result.camera_ms_per_image, result.lidar_sweeps,
         result.slipped_rays_recast);
     std::cout << result.log_id << std::endl;
-    return 0;
-  } catch (const tbv::Error& e) {
-    std::fprintf(stderr, "tbv-simulate: %s\n", e.what());
-    return 1;
-  } catch (const std::exception& e) {
-    std::fprintf(stderr, "tbv-simulate: %s\n", e.what());
-    return 1;
-  }
+    return tbv::kExitOk;
+  });
 }

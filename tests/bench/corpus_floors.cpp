@@ -21,6 +21,7 @@
 
 #include "core/config.h"
 #include "core/files.h"
+#include "core/tool_cli.h"
 #include "formats/image_io.h"
 #include "log/ingest_shard.h"
 #include "ortho/embree_scene.h"
@@ -165,21 +166,19 @@ nlohmann::json floors_of_log(const fs::path& log_dir, const fs::path& out, const
 }  // namespace tbv
 
 int main(int argc, char** argv) {
-  CLI::App app(
-      "The floors of make bench-corpus: decode, Embree casting and encode of a run's logs, one thread");
-  std::string config_path = "configs/default.yaml", out;
+  tbv::ToolCli cli(
+      {"tbv-bench-floors",
+       "The floors of make bench-corpus: decode, Embree casting and encode of a run's logs, one thread",
+       {"bev", "ortho"},
+       false});
+  std::string out;
   std::vector<std::string> logs;
-  app.add_option("--config", config_path, "The config the run used")->check(CLI::ExistingFile);
-  app.add_option("--out", out, "The run's OUT directory")->required()->check(CLI::ExistingDirectory);
-  app.add_option("logs", logs, "Raw log folders")->required()->check(CLI::ExistingDirectory);
-  CLI11_PARSE(app, argc, argv);
-  try {
-    const tbv::Config config = tbv::Config::load_file(config_path);
+  cli.app().add_option("--out", out, "The run's OUT directory")->required()->check(CLI::ExistingDirectory);
+  cli.app().add_option("logs", logs, "Raw log folders")->required()->check(CLI::ExistingDirectory);
+  if (const auto done = cli.parse(argc, argv)) return *done;
+  return cli.run([&] {
     for (const std::string& log : logs)
-      std::cout << tbv::floors_of_log(std::filesystem::path(log), out, config).dump() << "\n";
-  } catch (const std::exception& e) {
-    std::cerr << "tbv-bench-floors: " << e.what() << "\n";
-    return 1;
-  }
-  return 0;
+      std::cout << tbv::floors_of_log(std::filesystem::path(log), out, cli.config()).dump() << "\n";
+    return tbv::kExitOk;
+  });
 }

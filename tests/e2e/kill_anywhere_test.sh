@@ -39,7 +39,7 @@ source "$repo/tests/e2e/corpus_lib.sh"  # check, same_corpus, simulate_corpus_in
 
 simulate_corpus_inputs
 logs=("$log1" "$log2")
-read -r -a log_stages <<< "$(make --no-print-directory -s print-log-stages)"
+read -r -a log_stages <<< "$(make --no-print-directory -s print-log-stages BUILD="$build")"
 # The order the kills cycle through: the short form (3 kills) covers a BEV stage, the shard step
 # and the merge; every further kill continues the cycle.
 order=(ortho shard manifest ingest groundmesh rasterize perturb egoview)

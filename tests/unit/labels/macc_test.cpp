@@ -166,7 +166,7 @@ TEST_F(TbvScore, BadInputsGiveOneLineNamingTheFile) {
   write_file_atomic(dir_ / "broken.json", "[{");
   const auto broken = run("--labels " + path("labels.json") + " --predictions " + path("broken.json"));
   EXPECT_EQ(broken.exit_code, 1);
-  EXPECT_EQ(broken.output.rfind("tbv-score: " + (dir_ / "broken.json").string() + ": not valid JSON", 0), 0u)
+  EXPECT_EQ(broken.output.rfind("tbv-score: error: " + (dir_ / "broken.json").string() + ": not valid JSON", 0), 0u)
       << broken.output;
   EXPECT_EQ(std::count(broken.output.begin(), broken.output.end(), '\n'), 1) << broken.output;
   const auto absent = run("--labels " + path("nope.json") + " --predictions " + path("pred.json"));

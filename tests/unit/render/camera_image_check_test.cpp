@@ -78,7 +78,7 @@ TEST(BadImagePolicy, DefaultsToFailLogAndRejectsUnknownValues) {
     FAIL() << "no error";
   } catch (const Error& e) {
     EXPECT_EQ(std::string(e.what()),
-              "c.yaml: key 'images.bad_image' must be fail_log or skip (got 'ignore')");
+              "c.yaml: key 'images.bad_image' must be fail_log or skip, got \"ignore\"");
   }
 }
 
