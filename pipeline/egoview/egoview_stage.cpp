@@ -143,12 +143,12 @@ struct EgoViewInputs {
         options(EgoViewOptions::from_config(context.config)),
         bad_images(bad_image_policy(context.config)),
         perturb_options(PerturbOptions::from_config(context.config)),
-        local_options(perturb_local_map_options(context.config.get_or<double>("bev.half_extent_m", 20.0),
-                                                perturb_options)),
+        local_options(
+            perturb_local_map_options(context.config.option<double>("bev.half_extent_m"), perturb_options)),
         perturb_hash(context.config.hash_of({"perturb"})) {
     inputs = map.inputs;
     ground = load_shard_ground_raster(context, map.shard, inputs);
-    const std::string annotation_path = context.config.get_or<std::string>("labels.annotations", "");
+    const std::string annotation_path = context.config.option<std::string>("labels.annotations");
     if (!annotation_path.empty()) {
       const fs::path file = fs::absolute(annotation_path);
       annotations = load_annotations(file);

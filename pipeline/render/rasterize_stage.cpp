@@ -48,7 +48,7 @@ json labels_json(const AnnotatedLog& log, const IngestShard& shard, LabelRule ru
 /// Writes labels.json when labels.annotations names a file that has this log; returns whether
 /// it did, and adds the annotation file to the inputs.
 bool write_labels(const StageContext& context, const IngestShard& shard, StageOutcome& outcome) {
-  const std::string path = context.config.get_or<std::string>("labels.annotations", "");
+  const std::string path = context.config.option<std::string>("labels.annotations");
   if (path.empty()) return false;
   const fs::path file = fs::absolute(path);
   const AnnotationSet set = load_annotations(file);

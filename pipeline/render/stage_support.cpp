@@ -10,7 +10,7 @@
 namespace tbv {
 
 EntityOrder map_entity_order(const Config& config) {
-  return parse_entity_order(config.get_or<std::string>("rasterize.entity_order", "id"), config.origin());
+  return parse_entity_order(config.option<std::string>("rasterize.entity_order"), config.origin());
 }
 
 MapStageInputs load_map_stage_inputs(const StageContext& context, EntityOrder order) {
