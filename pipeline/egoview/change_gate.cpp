@@ -23,18 +23,17 @@ nlohmann::json GateResult::to_json() const {
 
 std::vector<Polyline3> changed_geometry(const Perturbation& p, const LocalMap& base) {
   std::vector<Polyline3> out;
-  if (!p.ok) return out;
-  switch (p.type) {
-    case ChangeType::DeleteLaneMarking:
-    case ChangeType::ChangeLaneMarkingColor:
-    case ChangeType::ChangeLaneBoundaryDashSolid:
+  if (!p.ok || p.type == ChangeType::NoChange) return out;
+  const ChangedGeometry geometry = synthetic_change(p.type).geometry;
+  switch (geometry) {
+    case ChangedGeometry::EditedSides:
       for (const BoundaryRef& side : p.edited_sides) {
         const LocalLane* lane = base.find_lane(side.lane_id);
         if (lane == nullptr) continue;
         out.push_back(side.side == BoundarySide::Left ? lane->lane.left_boundary : lane->lane.right_boundary);
       }
       break;
-    case ChangeType::AddBikeLane: {
+    case ChangedGeometry::BikeLanes: {
       const bool overlay = p.parameters.value("style", std::string()) == "reference_overlay";
       for (const LocalLane& lane : p.map.lanes) {
         if (lane.lane.lane_type != LaneType::Bike) continue;
@@ -44,14 +43,13 @@ std::vector<Polyline3> changed_geometry(const Perturbation& p, const LocalMap& b
       }
       break;
     }
-    case ChangeType::DeleteCrosswalk:
-    case ChangeType::InsertCrosswalk: {
-      const LocalMap& source = p.type == ChangeType::DeleteCrosswalk ? base : p.map;
+    case ChangedGeometry::DeletedCrosswalks:
+    case ChangedGeometry::InsertedCrosswalks: {
+      const LocalMap& source = geometry == ChangedGeometry::DeletedCrosswalks ? base : p.map;
       for (std::int64_t id : p.entities)
         if (const PedestrianCrossing* c = find_crossing(source, id)) out.push_back(closed_ring(*c));
       break;
     }
-    case ChangeType::NoChange: break;
   }
   return out;
 }

@@ -15,7 +15,7 @@ namespace tbv {
 /// Map-side classes: the one ChangeType of map/change_type.h (class indices of the reference's
 /// tbv/training/mcd_dataset.py).
 using MapChangeClass = ChangeType;
-inline constexpr int kMapChangeClassCount = static_cast<int>(kAllVariants.size());
+inline constexpr int kMapChangeClassCount = static_cast<int>(kChangeTypeCount);
 
 /// World-side change types as they appear in the annotation file.
 enum class WorldChangeType {
@@ -24,7 +24,7 @@ enum class WorldChangeType {
   lane_geometry_change,  // lane markings moved, appeared, vanished or changed type
 };
 
-/// The class for an index 0..6, nullopt otherwise.
+/// The class for an index 0..kMapChangeClassCount - 1, nullopt otherwise.
 std::optional<MapChangeClass> map_change_class_from_index(int index);
 std::string_view map_change_class_name(MapChangeClass c);
 std::optional<MapChangeClass> map_change_class_from_name(std::string_view name);

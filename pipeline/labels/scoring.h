@@ -10,6 +10,7 @@
 // Frames are keyed by (log_id, timestamp_ns); duplicates in either file are errors.
 #include <nlohmann/json.hpp>
 
+#include <array>
 #include <cstdint>
 #include <filesystem>
 #include <optional>
@@ -18,6 +19,7 @@
 
 #include "labels/frame_labels.h"
 #include "labels/macc.h"
+#include "map/change_type.h"
 
 namespace tbv {
 
@@ -60,9 +62,9 @@ struct FrameKey {
 struct ScoreReport {
   LabelRule rule = LabelRule::reference;
   MaccResult macc;
-  /// Frames per true map-side class index (0..6) and how many of them were predicted correctly.
-  std::array<std::int64_t, 7> frames_per_class{};
-  std::array<std::int64_t, 7> correct_per_class{};
+  /// Frames per true map-side class index and how many of them were predicted correctly.
+  std::array<std::int64_t, kChangeTypeCount> frames_per_class{};
+  std::array<std::int64_t, kChangeTypeCount> correct_per_class{};
   std::vector<FrameKey> missing_predictions;  // labelled frames without a prediction (label order)
   std::size_t unused_predictions = 0;         // predictions for frames not in the labels
 };

@@ -5,7 +5,6 @@
 #include <algorithm>
 #include <cmath>
 
-#include "core/error.h"
 #include "geometry/polygon.h"
 #include "perturb/perturb_json.h"
 #include "perturb/perturbations.h"
@@ -149,26 +148,6 @@ Perturbation insert_crosswalk(const LocalMap& base, const PerturbOptions& option
   }
   return impossible(fmt::format("no valid crosswalk after {} attempts", options.max_attempts),
                     options.max_attempts);
-}
-
-Perturbation apply_change(ChangeType type, const LocalMap& base, const PerturbOptions& options,
-                          std::uint64_t seed) {
-  PerturbRng rng(seed);
-  Perturbation p;
-  switch (type) {
-    case ChangeType::DeleteCrosswalk: p = delete_crosswalk(base, options, rng); break;
-    case ChangeType::InsertCrosswalk: p = insert_crosswalk(base, options, rng); break;
-    case ChangeType::ChangeLaneMarkingColor: p = change_lane_marking_color(base, options, rng); break;
-    case ChangeType::DeleteLaneMarking: p = delete_lane_marking(base, options, rng); break;
-    case ChangeType::AddBikeLane: p = add_bike_lane(base, options, rng); break;
-    case ChangeType::ChangeLaneBoundaryDashSolid:
-      p = change_lane_boundary_dash_solid(base, options, rng);
-      break;
-    case ChangeType::NoChange: fail("perturb", "no_change is not a synthetic change");
-  }
-  p.type = type;
-  p.seed = seed;
-  return p;
 }
 
 nlohmann::json sidecar_json(const Perturbation& p, const std::string& log_id, std::int64_t timestamp_ns,

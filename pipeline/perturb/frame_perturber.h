@@ -1,5 +1,5 @@
 #pragma once
-// One frame's six negatives, their rasters and the per-log yield table.
+// One frame's negatives, their rasters and the per-log yield table.
 #include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 
@@ -15,7 +15,7 @@
 
 namespace tbv {
 
-/// The six perturbations of the local map `base` of one frame, in kSyntheticChanges order, each
+/// The perturbations of the local map `base` of one frame, in kSyntheticChanges order, each
 /// seeded by perturbation_seed(log_id, timestamp_ns, class index, perturb_config_hash).
 std::vector<Perturbation> perturb_frame(const LocalMap& base, const PerturbOptions& options,
                                         const std::string& log_id, std::int64_t timestamp_ns,
@@ -49,8 +49,8 @@ class PerturbYields {
 
  private:
   int frames_ = 0;
-  std::array<int, 7> examples_{};
-  std::array<std::map<std::string, int>, 7> reasons_{};
+  std::array<int, kChangeTypeCount> examples_{};  // by class index
+  std::array<std::map<std::string, int>, kChangeTypeCount> reasons_{};
 };
 
 /// The preview contact sheet: the positive raster, then each negative (a dark tile with its

@@ -1,5 +1,5 @@
 #pragma once
-// The six synthetic map changes of TbV (docs/method.md §7), each an edited copy of a frame's
+// The synthetic map changes of TbV (docs/method.md §7), each an edited copy of a frame's
 // local vector map. Every change is drawn from its own seeded PerturbRng, is bounded
 // (options.max_attempts) and is audited: the result says what was changed (entity ids, old and
 // new attributes and geometry in city coordinates), or why the change is impossible for this
@@ -7,9 +7,12 @@
 #include <Eigen/Geometry>
 #include <nlohmann/json.hpp>
 
+#include <array>
+#include <cstddef>
 #include <cstdint>
 #include <optional>
 #include <string>
+#include <string_view>
 #include <vector>
 
 #include "map/change_type.h"
@@ -18,11 +21,6 @@
 #include "perturb/rng.h"
 
 namespace tbv {
-
-/// The six synthetic change types in class-index order (no_change excluded).
-inline constexpr std::array<ChangeType, 6> kSyntheticChanges = {
-    ChangeType::DeleteCrosswalk,   ChangeType::InsertCrosswalk, ChangeType::ChangeLaneMarkingColor,
-    ChangeType::DeleteLaneMarking, ChangeType::AddBikeLane,     ChangeType::ChangeLaneBoundaryDashSolid};
 
 /// Ids given to the lanes and crosswalks a change adds (the reference's -500 + i for bike lanes).
 inline constexpr std::int64_t kFirstBikeLaneId = -500;
@@ -50,18 +48,59 @@ struct Perturbation {
   Eigen::AlignedBox2d change_box;  // city xy box of every changed entity (empty when impossible)
 };
 
-/// Applies one change to a copy of `base` with PerturbRng(seed).
+// The function of each row of TBV_SYNTHETIC_CHANGES (map/change_type.h): one change applied to
+// a copy of `base`, drawing from `rng` only.
+#define TBV_DECLARE_CHANGE(type, index, name, apply, ...) \
+  Perturbation apply(const LocalMap& base, const PerturbOptions& options, PerturbRng& rng);
+TBV_SYNTHETIC_CHANGES(TBV_DECLARE_CHANGE)
+#undef TBV_DECLARE_CHANGE
+
+/// What the ego-view gate tests of an applied change (egoview/change_gate.h).
+enum class ChangedGeometry {
+  EditedSides,         // the edited boundary sides, from the base map
+  BikeLanes,           // the added bike lanes' new lines
+  DeletedCrosswalks,   // the removed crosswalks' rings, from the base map
+  InsertedCrosswalks,  // the added crosswalks' rings, from the edited map
+};
+
+/// One row of TBV_SYNTHETIC_CHANGES as the perturber uses it.
+struct SyntheticChange {
+  ChangeType type;
+  Perturbation (*apply)(const LocalMap& base, const PerturbOptions& options, PerturbRng& rng);
+  ChangedGeometry geometry;
+  std::string_view knobs;  // perturb.* keys read besides perturb.fringe_m, space-separated
+};
+
+/// The synthetic changes in class-index order (= kChangeTypes without no_change).
+inline constexpr std::array kSyntheticChangeTable = {
+#define TBV_SYNTHETIC_CHANGE(type, index, name, apply, geometry, knobs) \
+  SyntheticChange{ChangeType::type, &apply, ChangedGeometry::geometry, knobs},
+    TBV_SYNTHETIC_CHANGES(TBV_SYNTHETIC_CHANGE)
+#undef TBV_SYNTHETIC_CHANGE
+};
+static_assert(
+    [] {
+      if (kSyntheticChangeTable.size() != kSyntheticChangeCount) return false;
+      for (std::size_t i = 0; i < kSyntheticChangeCount; ++i)
+        if (kSyntheticChangeTable[i].type != kChangeTypes[i + 1].type) return false;
+      return true;
+    }(),
+    "kSyntheticChangeTable must be kChangeTypes without no_change, in the same order");
+
+/// The synthetic change types in class-index order, the order perturb_frame applies them in.
+inline constexpr std::array<ChangeType, kSyntheticChangeCount> kSyntheticChanges = [] {
+  std::array<ChangeType, kSyntheticChangeCount> out{};
+  for (std::size_t i = 0; i < kSyntheticChangeCount; ++i) out[i] = kSyntheticChangeTable[i].type;
+  return out;
+}();
+
+/// The row of a synthetic change; tbv::Error for no_change (or a value outside the enum).
+const SyntheticChange& synthetic_change(ChangeType type);
+
+/// Applies one change to a copy of `base` with PerturbRng(seed): the row's function, then the
+/// result's type and seed.
 Perturbation apply_change(ChangeType type, const LocalMap& base, const PerturbOptions& options,
                           std::uint64_t seed);
-
-// The individual changes (apply_change sets type and seed and calls one of these).
-Perturbation delete_lane_marking(const LocalMap& base, const PerturbOptions& options, PerturbRng& rng);
-Perturbation change_lane_marking_color(const LocalMap& base, const PerturbOptions& options, PerturbRng& rng);
-Perturbation change_lane_boundary_dash_solid(const LocalMap& base, const PerturbOptions& options,
-                                             PerturbRng& rng);
-Perturbation add_bike_lane(const LocalMap& base, const PerturbOptions& options, PerturbRng& rng);
-Perturbation delete_crosswalk(const LocalMap& base, const PerturbOptions& options, PerturbRng& rng);
-Perturbation insert_crosswalk(const LocalMap& base, const PerturbOptions& options, PerturbRng& rng);
 
 // Shared helpers (docs/method.md §7.2), public for tests.
 
