@@ -4,11 +4,11 @@
 #include <gtest/gtest.h>
 #include <nlohmann/json.hpp>
 
-#include <array>
 #include <map>
 
 #include "core/files.h"
 #include "core/manifest.h"
+#include "map/change_type.h"
 #include "test_support.h"
 
 namespace tbv {
@@ -17,10 +17,6 @@ namespace {
 namespace fs = std::filesystem;
 using nlohmann::json;
 using testing::kSampleLogId;
-
-constexpr std::array<const char*, 6> kChanges = {
-    "delete_crosswalk",    "insert_crosswalk", "change_lane_marking_color",
-    "delete_lane_marking", "add_bike_lane",    "change_lane_boundary_dash_solid"};
 
 std::string quoted(const fs::path& p) {
   return testing::shell_quote(p);
@@ -96,7 +92,9 @@ TEST(MapStagesE2E, RasterizeAndPerturbTheSampleLog) {
   EXPECT_EQ(record->summary.at("frames"), timestamps.size());
   std::map<std::string, int> ok_count;
   for (const std::int64_t ts : timestamps) {
-    for (const char* change : kChanges) {
+    for (const ChangeType type : kAllVariants) {
+      if (type == ChangeType::NoChange) continue;
+      const std::string change(to_string(type));
       const std::string stem = std::to_string(ts) + "." + change;
       const json sidecar = json::parse(read_file(perturb_dir / (stem + ".json")));
       EXPECT_EQ(sidecar.at("format"), "tbvgen.perturbation/1");
@@ -120,12 +118,12 @@ TEST(MapStagesE2E, RasterizeAndPerturbTheSampleLog) {
       }
     }
     EXPECT_EQ(png_size(perturb_dir / "preview" / (std::to_string(ts) + ".contact.png")),
-              std::make_pair(7 * 400, 400));
+              std::make_pair(static_cast<int>(kChangeTypeCount) * 400, 400));
   }
   const json yields = json::parse(read_file(perturb_dir / "yields.json"));
   EXPECT_EQ(yields.at("format"), "tbvgen.perturb_yields/1");
   EXPECT_EQ(yields.at("frames"), timestamps.size());
-  ASSERT_EQ(yields.at("change_types").size(), 7u);
+  ASSERT_EQ(yields.at("change_types").size(), kChangeTypeCount);
   EXPECT_EQ(yields.at("change_types")[0].at("change_type"), "no_change");
   EXPECT_EQ(yields.at("change_types")[0].at("examples"), timestamps.size());
   for (const auto& row : yields.at("change_types")) {

@@ -43,7 +43,7 @@ TEST(ChangeClasses, DualityAndIndices) {
   EXPECT_EQ(map_change_class_name(ChangeType::ChangeLaneBoundaryDashSolid),
             "change_lane_boundary_dash_solid");
   EXPECT_EQ(map_change_class_from_name("add_bike_lane"), ChangeType::AddBikeLane);
-  EXPECT_EQ(map_change_class_from_index(7), std::nullopt);
+  EXPECT_EQ(map_change_class_from_index(kMapChangeClassCount), std::nullopt);
 }
 
 TEST(ChangeClasses, CategoriesAreMapSideFlagCombinations) {

@@ -209,7 +209,7 @@ TEST(RealMapPerturb, InvariantsOnEveryFrame) {
     SCOPED_TRACE(f.timestamp_ns);
     const LocalMap base = base_map(log, f);
     const auto changes = perturb(log, f);
-    ASSERT_EQ(changes.size(), 6u);
+    ASSERT_EQ(changes.size(), kSyntheticChanges.size());
     for (const Perturbation& p : changes) {
       EXPECT_EQ(p.ok, p.reason.empty());
       EXPECT_LE(p.attempts, kOptions.max_attempts);
@@ -224,6 +224,7 @@ TEST(RealMapPerturb, InvariantsOnEveryFrame) {
         case ChangeType::DeleteLaneMarking: check_delete_marking(base, p); break;
         case ChangeType::AddBikeLane: check_bike_lane(base, p); break;
         case ChangeType::NoChange: ADD_FAILURE(); break;
+        default: break;  // a type without its own check here gets the generic ones above
       }
     }
   }
