@@ -30,8 +30,21 @@ IMAGES = {"bev": {".sensor.jpg", ".valid.png"}, "egoview": {".sensor.jpg"}}
 # ortho.output_format: png gives the BEV sample a .sensor.png instead (the member keeps the
 # extension tbv-ortho wrote).
 PNG_BEV_IMAGES = {".sensor.png", ".valid.png"}
-CLASS_INDEX = {"no_change": 0, "delete_crosswalk": 1, "insert_crosswalk": 2, "change_lane_marking_color": 3,
-               "delete_lane_marking": 4, "add_bike_lane": 5, "change_lane_boundary_dash_solid": 6}
+
+
+def _corpus_module():
+    """python/tbvgen/corpus.py (standard library only), loaded from its file: the package's
+    __init__ imports torch, which this script does not need."""
+    import importlib.util
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "python", "tbvgen", "corpus.py")
+    spec = importlib.util.spec_from_file_location("tbvgen_corpus", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up there
+    spec.loader.exec_module(module)
+    return module
+
+
+CLASS_INDEX = _corpus_module().CLASS_INDEX  # the variant names in class-index order
 
 
 def sha256_of(path):

@@ -34,8 +34,20 @@ try:
 except ImportError:  # header checks only
     np = Image = None
 
-VARIANTS = ["no_change", "delete_crosswalk", "insert_crosswalk", "change_lane_marking_color",
-            "delete_lane_marking", "add_bike_lane", "change_lane_boundary_dash_solid"]
+
+def _corpus_module():
+    """python/tbvgen/corpus.py (standard library only), loaded from its file: the package's
+    __init__ imports torch, which this script does not need."""
+    import importlib.util
+    path = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "python", "tbvgen", "corpus.py")
+    spec = importlib.util.spec_from_file_location("tbvgen_corpus", path)
+    module = importlib.util.module_from_spec(spec)
+    sys.modules[spec.name] = module  # dataclasses look their module up there
+    spec.loader.exec_module(module)
+    return module
+
+
+VARIANTS = list(_corpus_module().VARIANTS)
 
 failures = 0
 
