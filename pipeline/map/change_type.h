@@ -66,10 +66,12 @@ inline constexpr std::size_t kSyntheticChangeCount = kChangeTypeCount - 1;
 // need no lookup.
 static_assert(
     [] {
-      for (std::size_t i = 0; i < kChangeTypeCount; ++i)
+      for (std::size_t i = 0; i < kChangeTypeCount; ++i) {
         if (kChangeTypes[i].class_index != static_cast<int>(i) ||
-            static_cast<int>(kChangeTypes[i].type) != kChangeTypes[i].class_index)
+            static_cast<int>(kChangeTypes[i].type) != kChangeTypes[i].class_index) {
           return false;
+        }
+      }
       return true;
     }(),
     "TBV_SYNTHETIC_CHANGES: class indices must be 1, 2, ... in row order");

@@ -74,7 +74,7 @@ struct SyntheticChange {
 /// The synthetic changes in class-index order (= kChangeTypes without no_change).
 inline constexpr std::array kSyntheticChangeTable = {
 #define TBV_SYNTHETIC_CHANGE(type, index, name, apply, geometry, knobs) \
-  SyntheticChange{ChangeType::type, &apply, ChangedGeometry::geometry, knobs},
+  SyntheticChange{ChangeType::type, &(apply), ChangedGeometry::geometry, (knobs)},
     TBV_SYNTHETIC_CHANGES(TBV_SYNTHETIC_CHANGE)
 #undef TBV_SYNTHETIC_CHANGE
 };
