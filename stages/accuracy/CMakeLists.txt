@@ -1,1 +1,1 @@
-tbv_add_stage(accuracy LIBS tbv_sim_accuracy)
+tbv_add_stage(accuracy LIBS tbv_accuracy)

@@ -1,5 +1,5 @@
-// tbv-accuracy: orthoimage accuracy against simulated ground truth (pipeline/sim/ortho_accuracy.h).
-#include "sim/ortho_accuracy.h"
+// tbv-accuracy: orthoimage accuracy against simulated ground truth (pipeline/accuracy/ortho_accuracy.h).
+#include "accuracy/ortho_accuracy.h"
 
 int main(int argc, char** argv) {
   return tbv::run_accuracy_main(argc, argv);

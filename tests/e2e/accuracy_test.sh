@@ -8,7 +8,7 @@
 # coverage (the valid share of the crop's ground beyond 25 m from the ego, where the old 25 m
 # casting range and the dropped mesh edge left the corners unobserved) >= 0.9. A change that
 # moves a figure on purpose re-measures it and moves its floor in the FLOORS table below.
-# The ego-view map (tbv-egoview on the same logs, measured by sim/ego_accuracy.h from the truth):
+# The ego-view map (tbv-egoview on the same logs, measured by accuracy/ego_accuracy.h from the truth):
 # rendered marking pixels within 30 m on same-kind paint, median crosswalk-corner offset,
 # markings drawn over parked cars < 2 % of the occluded marking pixels, with at least
 # EGO_MIN_HIDDEN_PX correctly hidden ones on the procedural log.

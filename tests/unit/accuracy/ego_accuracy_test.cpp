@@ -1,6 +1,6 @@
-// The corner-alignment helper of the ego-view accuracy (sim/ego_accuracy.h) on synthetic masks
+// The corner-alignment helper of the ego-view accuracy (accuracy/ego_accuracy.h) on synthetic masks
 // with known sub-pixel shifts.
-#include "sim/ego_accuracy.h"
+#include "accuracy/ego_accuracy.h"
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>

@@ -13,7 +13,7 @@
 //              reference's casting range) from the ego, 2-D: the corners of the +-20 m square,
 //              which a 25 m range cut never observes
 // run_accuracy_main measures the views the run has: the BEV figures above when OUT/<id>/ortho
-// holds an ok record, and the ego-view figures of sim/ego_accuracy.h under "egoview" (with
+// holds an ok record, and the ego-view figures of accuracy/ego_accuracy.h under "egoview" (with
 // ego_marking_on_paint / ego_corner_offset_px copied to the top level) when OUT/<id>/egoview
 // does; "views" lists them, and a run with neither is an error.
 // It lives beside the simulator because it needs the truth; no production stage links it.

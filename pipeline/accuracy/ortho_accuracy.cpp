@@ -1,4 +1,4 @@
-#include "sim/ortho_accuracy.h"
+#include "accuracy/ortho_accuracy.h"
 
 #include <CLI/CLI.hpp>
 #include <oneapi/tbb/parallel_for.h>
@@ -19,7 +19,7 @@
 #include "formats/image_io.h"
 #include "log/ingest_shard.h"
 #include "map/ground_raster.h"
-#include "sim/ego_accuracy.h"
+#include "accuracy/ego_accuracy.h"
 #include "sim/world_texture.h"
 
 namespace tbv {
@@ -221,7 +221,7 @@ int run_accuracy_main(int argc, char** argv) {
        "per-frame coverage (valid share of the ground), corner_coverage (the same beyond 25 m from the "
        "ego), PSNR over observed pixels (psnr_db) and registration offset (offset_px, phase "
        "correlation), with their means. Ego view, when tbv-egoview completed: the map's accuracy "
-       "(\"egoview\", ego_marking_on_paint, ego_corner_offset_px; see sim/ego_accuracy.h). --config "
+       "(\"egoview\", ego_marking_on_paint, ego_corner_offset_px; see accuracy/ego_accuracy.h). --config "
        "is the config the run used.",
        {"bev", "rasterize", "egoview"},
        /*threads=*/true});
@@ -262,7 +262,7 @@ int run_accuracy_main(int argc, char** argv) {
       result.update(accuracy_to_json(log_id, frames, options));
       result["views"].push_back("bev");
     }
-    // The ego-view map, when tbv-egoview ran on the log (sim/ego_accuracy.h).
+    // The ego-view map, when tbv-egoview ran on the log (accuracy/ego_accuracy.h).
     if (ego) {
       result["views"].push_back("egoview");
       result["egoview"] = measure_ego_accuracy(out_root, truth_dir, dir, config, unoccluded_out);

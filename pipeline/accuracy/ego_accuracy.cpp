@@ -1,4 +1,4 @@
-#include "sim/ego_accuracy.h"
+#include "accuracy/ego_accuracy.h"
 
 #include <oneapi/tbb/parallel_for.h>
 #include <opencv2/imgproc.hpp>
