@@ -1,5 +1,6 @@
 // Fuzzes the config loader (YAML -> canonical JSON, dotted-key queries, section hashes) and the
-// config readers every stage calls first: any input must load or throw tbv::Error, never crash.
+// config readers every stage calls first (whole-config validation against the declared options,
+// declared readers): any input must load or throw tbv::Error, never crash.
 #include <cstdint>
 #include <cstdlib>
 #include <string>
@@ -7,6 +8,7 @@
 #include "core/bad_images.h"
 #include "core/config.h"
 #include "core/error.h"
+#include "core/options.h"
 #include "core/viewpoint.h"
 
 extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size) {
@@ -22,6 +24,17 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, std::size_t size
       try {
         config.get_or<double>(key, 1.0);
         config.positive_or(key, 1.0);
+      } catch (const tbv::Error&) {
+      }
+    }
+    // The whole-config validation every program runs first, and the declared readers.
+    try {
+      tbv::validate_config(config);
+    } catch (const tbv::Error&) {
+    }
+    for (const char* key : {"ortho.max_range_m", "ingest.required_cameras", "shard.max_bytes_per_shard"}) {
+      try {
+        (void)config.option_value(key);
       } catch (const tbv::Error&) {
       }
     }
