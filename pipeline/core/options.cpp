@@ -4,6 +4,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <stdexcept>
 
 #include "core/config.h"
@@ -42,19 +43,24 @@ bool in_interval(const OptionSpec& spec, double v) {
   return v <= spec.max;
 }
 
-std::size_t edit_distance(std::string_view a, std::string_view b) {
+/// Levenshtein distance of `a` and `b`, or `bound` if it is at least `bound`: a row whose smallest
+/// entry reaches the bound can only grow, so the rest is not computed.
+std::size_t edit_distance(std::string_view a, std::string_view b, std::size_t bound) {
   std::vector<std::size_t> row(b.size() + 1);
   for (std::size_t j = 0; j <= b.size(); ++j) row[j] = j;
   for (std::size_t i = 1; i <= a.size(); ++i) {
     std::size_t diagonal = row[0];
     row[0] = i;
+    std::size_t row_min = row[0];
     for (std::size_t j = 1; j <= b.size(); ++j) {
       const std::size_t above = row[j];
       row[j] = std::min({row[j] + 1, row[j - 1] + 1, diagonal + (a[i - 1] == b[j - 1] ? 0 : 1)});
       diagonal = above;
+      row_min = std::min(row_min, row[j]);
     }
+    if (row_min >= bound) return bound;
   }
-  return row[b.size()];
+  return std::min(row[b.size()], bound);
 }
 
 /// Whether some declared key lies below `prefix` (so `prefix` is a section, not a typo).
@@ -159,11 +165,18 @@ const OptionSpec& option_spec(std::string_view key) {
 }
 
 std::string closest_option(std::string_view key) {
+  // Only a key's first characters matter for a suggestion; a bound keeps an absurdly long key
+  // (a pasted file, a fuzzer's input) from costing its length times every declared key.
+  constexpr std::size_t kComparedLength = 80;
+  key = key.substr(0, kComparedLength);
   const OptionSpec* best = nullptr;
-  std::size_t best_distance = 0;
+  std::size_t best_distance = std::numeric_limits<std::size_t>::max();
   for (const OptionSpec& spec : declared_options()) {
-    const std::size_t d = edit_distance(key, spec.key);
-    if (best == nullptr || d < best_distance) best = &spec, best_distance = d;
+    const std::size_t length_gap = key.size() > spec.key.size() ? key.size() - spec.key.size()
+                                                                 : spec.key.size() - key.size();
+    if (length_gap >= best_distance) continue;  // the distance is at least the length gap
+    const std::size_t d = edit_distance(key, spec.key, best_distance);
+    if (d < best_distance) best = &spec, best_distance = d;
   }
   return best == nullptr ? "" : best->key;
 }
