@@ -1,5 +1,6 @@
 #include "core/tool_cli.h"
 
+#include <malloc.h>
 #include <oneapi/tbb/global_control.h>
 
 #include <algorithm>
@@ -20,12 +21,30 @@ struct ThreadLimit {
   oneapi::tbb::global_control control;
 };
 
+namespace {
+
+/// The stages allocate and free canvas-sized buffers (a 2001 x 2001 RGB image is 12 MB) for every
+/// frame. glibc's defaults hand such blocks back to the kernel on free (munmap, or trimming the
+/// heap top), so every frame page-faults them in again: perturb spent a third of its CPU time in
+/// the kernel doing so. Serving blocks up to 32 MB (glibc's maximum) from the heap and trimming it
+/// only beyond 256 MB free keeps them for reuse; peak RSS does not change (docs/performance.md,
+/// "Allocator").
+void keep_freed_buffers_for_reuse() {
+  constexpr int kHeapBlockMaxBytes = 32 << 20;
+  constexpr int kTrimAboveBytes = 256 << 20;
+  mallopt(M_MMAP_THRESHOLD, kHeapBlockMaxBytes);
+  mallopt(M_TRIM_THRESHOLD, kTrimAboveBytes);
+}
+
+}  // namespace
+
 std::string one_line(std::string text) {
   std::replace(text.begin(), text.end(), '\n', ' ');
   return text;
 }
 
 ToolCli::ToolCli(ToolSpec spec) : spec_(std::move(spec)), app_(spec_.description, spec_.program) {
+  keep_freed_buffers_for_reuse();
   if (!spec_.config_sections.empty()) {
     app_.add_option("--config", config_path_,
                     "YAML configuration (default: configs/default.yaml; every key is documented there)");

@@ -53,23 +53,25 @@ std::uint32_t key_at(const std::uint8_t* px, int channels) {
   return channels == 1 ? px[0] : (std::uint32_t{px[0]} << 16) | (std::uint32_t{px[1]} << 8) | px[2];
 }
 
-// Runs `visit(row, col, index)` over every pixel, stopping (false) at the 257th colour. Flat
-// runs hit the last-colour cache, so a map raster costs about one compare per pixel.
-template <typename Visit>
-bool index_pixels(const cv::Mat& image, ColourTable& table, Visit visit) {
-  const int channels = image.channels();
+// Writes every pixel's palette index into `indices` (CV_8UC1, the image's size), stopping
+// (false) at the 257th colour. Flat runs hit the last-colour cache, so a map raster costs about
+// one compare and one store per pixel; the channel count is a template argument so the inner
+// loop has no branch on it.
+template <int Channels>
+bool index_pixels(const cv::Mat& image, ColourTable& table, cv::Mat& indices) {
   std::uint32_t last_key = ColourTable::kEmpty;
   int last_index = -1;
   for (int row = 0; row < image.rows; ++row) {
     const std::uint8_t* px = image.ptr<std::uint8_t>(row);
-    for (int col = 0; col < image.cols; ++col, px += channels) {
-      const std::uint32_t key = key_at(px, channels);
+    std::uint8_t* out = indices.ptr<std::uint8_t>(row);
+    for (int col = 0; col < image.cols; ++col, px += Channels) {
+      const std::uint32_t key = key_at(px, Channels);
       if (key != last_key) {
         last_index = table.index_of(key);
         if (last_index < 0) return false;
         last_key = key;
       }
-      visit(row, col, static_cast<std::uint8_t>(last_index));
+      out[col] = static_cast<std::uint8_t>(last_index);
     }
   }
   return true;
@@ -320,8 +322,8 @@ std::optional<Indexed> to_palette(const cv::Mat& image) {
   Indexed out;
   out.indices.create(image.rows, image.cols, CV_8UC1);
   ColourTable table;
-  const bool fits = index_pixels(
-      image, table, [&](int row, int col, std::uint8_t i) { out.indices.at<std::uint8_t>(row, col) = i; });
+  const bool fits = image.channels() == 1 ? index_pixels<1>(image, table, out.indices)
+                                          : index_pixels<3>(image, table, out.indices);
   if (!fits) return std::nullopt;
   for (const std::uint32_t key : table.colours()) {
     if (image.channels() == 1)

@@ -21,6 +21,7 @@
 
 #include <array>
 #include <cstdint>
+#include <limits>
 #include <vector>
 
 #include "geometry/triangle_mesh.h"
@@ -31,6 +32,11 @@ struct SceneHit {
   bool hit = false;
   float t = 0.0f;          // distance along the (unit) direction
   std::uint32_t prim = 0;  // triangle index in the mesh
+};
+
+struct HeightRange {
+  float lowest = std::numeric_limits<float>::infinity();
+  float highest = -std::numeric_limits<float>::infinity();
 };
 
 class EmbreeScene {
@@ -55,6 +61,12 @@ class EmbreeScene {
   }
   std::size_t triangles() const { return normals_.size(); }
 
+  /// Bounds on the height (local z) of every surface point whose xy lies within `radius` of
+  /// `centre`'s xy: the lowest and highest vertex within radius + the longest triangle edge (any
+  /// point of a triangle is within one edge length of each of its vertices). {+inf, -inf} when
+  /// none is. A ray can only hit the mesh where it runs between the two.
+  HeightRange height_range_within(const Eigen::Vector3f& centre, float radius) const;
+
   /// Nearest hit of one ray (local frame, unit direction) in (tnear, tfar]; slow path for tests and
   /// tools, the renderers use 16-ray packets.
   SceneHit intersect(const Eigen::Vector3f& org, const Eigen::Vector3f& dir, float tnear, float tfar) const;
@@ -66,6 +78,8 @@ class EmbreeScene {
   RTCScene scene_ = nullptr;
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
   std::vector<Eigen::Vector3f> normals_;
+  std::vector<Eigen::Vector3f> local_vertices_;
+  float longest_edge_ = 0.0f;
 };
 
 }  // namespace tbv

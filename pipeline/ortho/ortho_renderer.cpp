@@ -85,15 +85,79 @@ struct CastSetup {
   Eigen::Vector3f origin_local;
   float focal = 1.0f;
   double cx = 0, cy = 0, inv_fx = 1, inv_fy = 1;
+  // The local mesh's height range, widened by 1 cm for rounding: a ray can only hit where it runs
+  // inside this slab (nothing in range lies above or below it), so each ray's interval is clipped
+  // to it. Exact: a hit's t does not depend on the interval, only whether it lies inside.
+  HeightRange ground_slab;
+  // Sky culling of whole packets: the un-normalised ray direction's z is the affine function
+  // sky_a * col + sky_b * row + sky_c of the pixel (its camera-frame z is 1); a ray whose unit
+  // direction has z > sky_limit cannot descend to the slab top within the casting range.
+  double sky_a = 0, sky_b = 0, sky_c = 0;
+  double sky_limit = std::numeric_limits<double>::infinity();
 };
 
+/// True when no ray of the 4x4 packet at (col0, row0) can reach the ground slab. A unit
+/// direction's z is at least the un-normalised one's when that is negative (the norm is >= 1),
+/// and an affine function is smallest at a corner, so the corner test is conservative.
+bool packet_sees_only_sky(const CastSetup& s, int col0, int row0) {
+  constexpr double kMargin = 1e-4;
+  const double col = s.sky_a > 0 ? col0 : col0 + kPacketSide - 1;
+  const double row = s.sky_b > 0 ? row0 : row0 + kPacketSide - 1;
+  return s.sky_a * col + s.sky_b * row + s.sky_c > s.sky_limit + kMargin;
+}
+
+/// Counts a skipped packet's rays as cast-and-missed, so the statistics do not depend on it.
+void count_skipped_packet(const CastSetup& s, int col0, int row0, TileResult& out) {
+  const cv::Mat& mask = s.image->mask;
+  for (int row = row0; row < std::min(row0 + kPacketSide, s.image->rgb.rows); ++row)
+    for (int col = col0; col < std::min(col0 + kPacketSide, s.image->rgb.cols); ++col) {
+      if (!mask.empty() && mask.ptr<std::uint8_t>(row)[col] != 0)
+        ++out.stats.masked;
+      else
+        ++out.stats.rays;
+    }
+}
+
+/// The part of (tnear, tfar] where a ray from the camera along the unit `dir` runs inside
+/// s.ground_slab; false when there is none (the sky, and rays that stay above the ground within
+/// the casting range).
+bool clip_to_ground_slab(const CastSetup& s, const Eigen::Vector3f& dir, float& tnear, float& tfar) {
+  const float oz = s.origin_local.z();
+  if (dir.z() == 0.0f) return oz >= s.ground_slab.lowest && oz <= s.ground_slab.highest;
+  const float inverse_dz = 1.0f / dir.z();
+  const float to_high = (s.ground_slab.highest - oz) * inverse_dz;
+  const float to_low = (s.ground_slab.lowest - oz) * inverse_dz;
+  tnear = std::max(tnear, std::min(to_high, to_low));
+  tfar = std::min(tfar, std::max(to_high, to_low));
+  return tnear <= tfar;
+}
+
 void cast_packet(const CastSetup& s, int col0, int row0, TileResult& out) {
+  if (packet_sees_only_sky(s, col0, row0)) {
+    count_skipped_packet(s, col0, row0, out);
+    return;
+  }
   const cv::Mat& rgb = s.image->rgb;
   const cv::Mat& mask = s.image->mask;
   const bool has_mask = !mask.empty();
   alignas(64) int valid[16];
   alignas(64) RTCRayHit16 rh;
+  // The 16 directions and intervals first, in a loop with no data-dependent branch, so that the
+  // square roots and divisions of different rays overlap instead of waiting on each other.
   Eigen::Vector3f dirs[16];
+  float tnear[16], tfar[16];
+  bool reaches_ground[16];
+  for (int k = 0; k < 16; ++k) {
+    const int col = col0 + k % kPacketSide, row = row0 + k / kPacketSide;
+    // PinholeCamera::pixel_ray's formula (ray through the centre of pixel (col, row), real
+    // principal point), inlined in float for speed.
+    const Eigen::Vector3f d_cam(static_cast<float>((col - s.cx) * s.inv_fx),
+                                static_cast<float>((row - s.cy) * s.inv_fy), 1.0f);
+    dirs[k] = (s.city_R_cam * d_cam).normalized();
+    tnear[k] = static_cast<float>(s.options->min_range_m);
+    tfar[k] = static_cast<float>(s.options->max_range_m);
+    reaches_ground[k] = clip_to_ground_slab(s, dirs[k], tnear[k], tfar[k]);
+  }
   bool any = false;
   for (int k = 0; k < 16; ++k) {
     const int col = col0 + k % kPacketSide, row = row0 + k / kPacketSide;
@@ -113,11 +177,7 @@ void cast_packet(const CastSetup& s, int col0, int row0, TileResult& out) {
       continue;
     }
     ++out.stats.rays;
-    // PinholeCamera::pixel_ray's formula (ray through the centre of pixel (col, row), real
-    // principal point), inlined in float for speed.
-    const Eigen::Vector3f d_cam(static_cast<float>((col - s.cx) * s.inv_fx),
-                                static_cast<float>((row - s.cy) * s.inv_fy), 1.0f);
-    dirs[k] = (s.city_R_cam * d_cam).normalized();
+    if (!reaches_ground[k]) continue;
     valid[k] = -1;
     any = true;
     rh.ray.org_x[k] = s.origin_local.x();
@@ -126,8 +186,8 @@ void cast_packet(const CastSetup& s, int col0, int row0, TileResult& out) {
     rh.ray.dir_x[k] = dirs[k].x();
     rh.ray.dir_y[k] = dirs[k].y();
     rh.ray.dir_z[k] = dirs[k].z();
-    rh.ray.tnear[k] = static_cast<float>(s.options->min_range_m);
-    rh.ray.tfar[k] = static_cast<float>(s.options->max_range_m);
+    rh.ray.tnear[k] = tnear[k];
+    rh.ray.tfar[k] = tfar[k];
   }
   if (!any) return;
   RTCIntersectContext context;
@@ -150,7 +210,9 @@ void cast_packet(const CastSetup& s, int col0, int row0, TileResult& out) {
     }
     ++out.stats.hits;
     const double cos_incidence = std::abs(s.scene->normal(prim).dot(dirs[k]));
-    RawHit hit;
+    // Filled in place: a RawHit assembled on the stack and copied in stalled on the copy's
+    // 16-byte load of the fields just stored (store forwarding).
+    RawHit& hit = out.hits.emplace_back();
     const Eigen::Vector2i cell = s.lattice->cell(city);
     hit.gcol = cell.x();
     hit.grow = cell.y();
@@ -158,7 +220,6 @@ void cast_packet(const CastSetup& s, int col0, int row0, TileResult& out) {
     const int col = col0 + k % kPacketSide, row = row0 + k / kPacketSide;
     const cv::Vec3b& c = rgb.at<cv::Vec3b>(row, col);
     hit.rgb = {c[0], c[1], c[2]};
-    out.hits.push_back(hit);
   }
 }
 
@@ -305,20 +366,10 @@ int decode_scale_for(const PinholeCamera& full_camera, const OrthoOptions& optio
   return 1;
 }
 
-std::uint16_t quantise_footprint(double footprint_m) {
-  const double q = std::round(footprint_m / 1e-5);
-  if (!(q >= 0.0)) return 65535;  // NaN
-  return static_cast<std::uint16_t>(std::min(q, 65535.0));
-}
-
 ObservationKey observation_key(std::uint16_t footprint_q, std::uint32_t sequence, int camera_index) {
   return (static_cast<ObservationKey>(footprint_q) << 40) |
          (static_cast<ObservationKey>(0xFFFFFFFFu - sequence) << 8) |
          static_cast<ObservationKey>(static_cast<std::uint8_t>(camera_index));
-}
-
-double pixel_footprint_m(double distance_m, double cos_incidence, double focal_px) {
-  return distance_m / (focal_px * std::sqrt(std::max(cos_incidence, 1e-6)));
 }
 
 Eigen::Vector2i lattice_cell(const BevCanvas& canvas, const Eigen::Vector2d& city_xy) {
@@ -361,6 +412,16 @@ ImageHits cast_image(const EmbreeScene& scene, const CameraImage& image, const G
   setup.cy = camera.cy();
   setup.inv_fx = 1.0 / camera.fx();
   setup.inv_fy = 1.0 / camera.fy();
+  constexpr float kRoundingMarginM = 0.01f;
+  setup.ground_slab = scene.height_range_within(setup.origin_local, static_cast<float>(options.max_range_m));
+  setup.ground_slab.lowest -= kRoundingMarginM;
+  setup.ground_slab.highest += kRoundingMarginM;
+  const Eigen::Matrix3d R = city_SE3_cam.rotation();
+  setup.sky_a = R(2, 0) / camera.fx();
+  setup.sky_b = R(2, 1) / camera.fy();
+  setup.sky_c = R(2, 2) - R(2, 0) * camera.cx() / camera.fx() - R(2, 1) * camera.cy() / camera.fy();
+  const double height_above_slab = setup.origin_local.z() - setup.ground_slab.highest;
+  if (height_above_slab > 0.0) setup.sky_limit = -height_above_slab / options.max_range_m;
 
   const int tiles_x = (camera.width() + kTilePx - 1) / kTilePx;
   const int tiles_y = (camera.height() + kTilePx - 1) / kTilePx;

@@ -23,6 +23,7 @@
 #include <Eigen/Core>
 #include <opencv2/core.hpp>
 
+#include <algorithm>
 #include <array>
 #include <cmath>
 #include <cstdint>
@@ -112,11 +113,23 @@ struct CameraImage {
 using ObservationKey = std::uint64_t;
 inline constexpr ObservationKey kNoObservation = ~ObservationKey{0};
 /// footprint in metres, quantised to 0.01 mm steps and clamped to 16 bits (0.655 m).
-std::uint16_t quantise_footprint(double footprint_m);
+/// Inline, as the next one: both run once per ray hit.
+/// std::round (halves away from zero) done by truncation, as on x86-64 without SSE4.1 std::round
+/// is a library call: the same result everywhere, as OrthoFootprint.QuantisingMatchesStdRound checks.
+inline std::uint16_t quantise_footprint(double footprint_m) {
+  const double x = footprint_m / 1e-5;
+  if (!(x > -0.5)) return 65535;     // NaN, or a negative value rounding below zero
+  if (x >= 65534.5) return 65535;    // rounds to 65535 or more
+  auto q = static_cast<std::int32_t>(x);  // toward zero; x - q is exact
+  if (x - q >= 0.5) ++q;
+  return static_cast<std::uint16_t>(q);
+}
 ObservationKey observation_key(std::uint16_t footprint_q, std::uint32_t sequence, int camera_index);
 /// Ground footprint (m) of an image pixel at distance d whose ray meets the surface with
 /// |cos(incidence)| = cos_incidence: d / (f sqrt(cos)), the square root of the footprint area.
-double pixel_footprint_m(double distance_m, double cos_incidence, double focal_px);
+inline double pixel_footprint_m(double distance_m, double cos_incidence, double focal_px) {
+  return distance_m / (focal_px * std::sqrt(std::max(cos_incidence, 1e-6)));
+}
 
 /// One BEV cell observed by an image (raycast mode): 12 bytes.
 struct HitSample {

@@ -1,7 +1,11 @@
 // Hole filling, the valid-mask values, quantities of the view-quality key and the TbV ego masks.
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
+#include <cstdint>
+#include <limits>
+#include <vector>
 
 #include "core/config.h"
 #include "core/error.h"
@@ -170,6 +174,25 @@ TEST(OrthoQuality, KeyOrdersFootprintThenRecencyThenCameraOrder) {
   EXPECT_LT(pixel_footprint_m(5.0, 1.0, 1000.0), pixel_footprint_m(5.0, 0.2, 1000.0));
   EXPECT_EQ(quantise_footprint(0.00123), 123);
   EXPECT_EQ(quantise_footprint(10.0), 65535);
+}
+
+// quantise_footprint rounds by truncation; it must equal the std::round definition everywhere,
+// halves and their neighbours included, or the observation keys (and the orthoimages) change.
+std::uint16_t quantise_with_std_round(double footprint_m) {
+  const double q = std::round(footprint_m / 1e-5);
+  if (!(q >= 0.0)) return 65535;
+  return static_cast<std::uint16_t>(std::min(q, 65535.0));
+}
+
+TEST(OrthoFootprint, QuantisingMatchesStdRound) {
+  std::vector<double> values = {0.0, -0.0, 1e-7, -1e-7, -4.9e-6, -5e-6, -5.1e-6, 0.655345, 0.655355, 10.0,
+                                std::nan(""), std::numeric_limits<double>::infinity(), -1.0};
+  for (int k = 0; k < 70000; k += 7) {
+    const double half = (k + 0.5) * 1e-5;  // near ties, on both sides
+    values.insert(values.end(), {half, std::nextafter(half, 0.0), std::nextafter(half, 1.0), k * 1e-5});
+  }
+  for (double d = 1e-6; d < 1.0; d *= 1.0003) values.push_back(d);
+  for (const double v : values) EXPECT_EQ(quantise_footprint(v), quantise_with_std_round(v)) << v;
 }
 
 TEST(OrthoQuality, DecodeScaleKeepsFullResolutionAtTbvSizes) {

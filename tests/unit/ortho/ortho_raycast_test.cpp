@@ -174,13 +174,16 @@ TEST(OrthoRaycast, LatticeCellsAgreeBetweenCanvases) {
 // de-duplication) against a reference built here from the single-ray path: the same rays
 // (PinholeCamera's pixel-centre formula in float), EmbreeScene::intersect, the public
 // lattice_cell() and the documented rule (smallest footprint, ties: first in tile/pixel order).
-TEST(OrthoRaycast, PacketCastEqualsTheSingleRayReference) {
+/// Casts one image over `height(x, y)` (a 40 x 40 m lattice around the ego) and checks it
+/// against the reference; at least `min_cells` cells must be observed.
+template <typename Height>
+void expect_packet_cast_equals_single_rays(Height height, double pitch_deg, std::size_t min_cells) {
   TriangleMesh mesh;
   const int n = 40;
   for (int j = 0; j <= n; ++j)
     for (int i = 0; i <= n; ++i) {
       const double x = kEgo.x() - 20 + i, y = kEgo.y() - 20 + j;
-      mesh.vertices.emplace_back(x, y, kEgo.z() - 1.5 + 0.2 * std::sin(0.7 * x) * std::cos(0.4 * y));
+      mesh.vertices.emplace_back(x, y, height(x, y));
     }
   for (int j = 0; j < n; ++j)
     for (int i = 0; i < n; ++i) {
@@ -189,7 +192,7 @@ TEST(OrthoRaycast, PacketCastEqualsTheSingleRayReference) {
       mesh.triangles.push_back({id(i, j + 1), id(i + 1, j), id(i + 1, j + 1)});
     }
   const EmbreeScene scene(mesh);
-  const PinholeCamera camera = make_camera(203, 150, 180.0, 25.0);  // not a multiple of the tile size
+  const PinholeCamera camera = make_camera(203, 150, 180.0, pitch_deg);  // not a multiple of the tile size
   cv::Mat rgb(camera.height(), camera.width(), CV_8UC3);
   cv::RNG rng(7);
   rng.fill(rgb, cv::RNG::UNIFORM, 0, 256);
@@ -232,7 +235,7 @@ TEST(OrthoRaycast, PacketCastEqualsTheSingleRayReference) {
             if (!inserted && sample.footprint_q < it->second.footprint_q) it->second = sample;
           }
   EXPECT_EQ(stats.hits, reference_hits);
-  ASSERT_GT(expected.size(), 1000u);
+  ASSERT_GT(expected.size(), min_cells);
   ASSERT_EQ(hits.samples.size(), expected.size());
   std::size_t i = 0;
   for (const auto& [cell, want] : expected) {
@@ -246,6 +249,28 @@ TEST(OrthoRaycast, PacketCastEqualsTheSingleRayReference) {
     EXPECT_EQ(got.footprint_q, want.footprint_q);
     EXPECT_EQ(got.rgb, want.rgb) << "cell " << cell.first << "," << cell.second;
   }
+}
+
+TEST(OrthoRaycast, PacketCastEqualsTheSingleRayReference) {
+  expect_packet_cast_equals_single_rays(
+      [](double x, double y) { return kEgo.z() - 1.5 + 0.2 * std::sin(0.7 * x) * std::cos(0.4 * y); }, 25.0, 1000);
+}
+
+// A level camera (half its rays above the horizon) in a bowl that rises above it: the rays that
+// climb still hit the walls, so skipping rays as sky, or clipping them to the ground's height
+// range, must not lose any of them.
+TEST(OrthoRaycast, PacketCastKeepsRaysThatClimbToHigherGround) {
+  expect_packet_cast_equals_single_rays(
+      [](double x, double y) {
+        const double r2 = (x - kEgo.x()) * (x - kEgo.x()) + (y - kEgo.y()) * (y - kEgo.y());
+        return kEgo.z() - 1.5 + 0.02 * r2;  // 8 m above the ground at 20 m
+      },
+      0.0, 1000);
+}
+
+// Flat ground well below a level camera: most packets are sky and skipped whole.
+TEST(OrthoRaycast, PacketCastSkipsOnlyTrueSkyOverFlatGround) {
+  expect_packet_cast_equals_single_rays([](double, double) { return kEgo.z() - 1.5; }, 0.0, 100);
 }
 
 }  // namespace
