@@ -8,6 +8,8 @@
 #    real-log mode on the shared log 7fab2350 (8 s).
 # 2. Runs every stage of every log alone with --threads 1 under /usr/bin/time -v, REPEAT times:
 #    CPU seconds (user + sys), wall seconds and peak RSS, medians.
+#    The same for a procedural log twice as long (seed 23, 16 s), to show that the cost per frame
+#    and the peak RSS do not grow with the log.
 # 3. Runs the whole `make corpus` with -j2 and 2 threads per stage, REPEAT times, each from scratch.
 # 4. Measures the floors on the same logs and outputs (tbv-bench-floors: JPEG decode, Embree
 #    packet casting, encode of the outputs) and reads the shard bytes per frame.
@@ -43,6 +45,15 @@ if [[ ! -f "$logs/ids.txt" ]]; then
   mv "$logs.partial" "$logs"
 fi
 echo "== logs: $logs"
+double="$bench/logs-2x-$sim_key"  # the linearity check: the procedural log, twice as long
+if [[ ! -f "$double/ids.txt" ]]; then
+  echo "== simulating the 2x procedural log into $double (once)"
+  rm -rf "$double" "$double.partial"
+  mkdir -p "$double.partial"
+  double_id=$("$bin/tbv-simulate" --out "$double.partial" --seed 23 --duration $((2 * seconds)) | tail -n1)
+  printf 'procedural_seed_23_2x %s\n' "$double_id" > "$double.partial/ids.txt"
+  mv "$double.partial" "$double"
+fi
 
 # ---- helpers ------------------------------------------------------------------------------
 # timed OUTFILE CMD...: runs CMD under /usr/bin/time -v and appends "cpu_s wall_s rss_kb" to OUTFILE.
@@ -82,6 +93,15 @@ while read -r name id; do
     done
   done
 done < "$logs/ids.txt"
+two="$bench/out-2x"
+rm -rf "$two"
+read -r double_name double_id < "$double/ids.txt"
+for stage in $stages; do
+  echo "== $double_name: $stage alone, 1 thread, $repeat runs"
+  for ((i = 0; i < repeat; ++i)); do
+    timed "$times/$double_name.$stage" bash -c 'run_stage "$@"' _ "$stage" "$double/$double_id" "$two"
+  done
+done
 
 # ---- 3. the whole make corpus, -j2, 2 threads per stage -------------------------------------
 for ((i = 0; i < repeat; ++i)); do
@@ -99,4 +119,5 @@ while read -r name id; do log_dirs+=("$logs/$id"); done < "$logs/ids.txt"
 
 # ---- 5. the table ---------------------------------------------------------------------------
 python3 scripts/bench_corpus_table.py --logs "$logs" --times "$times" --floors "$bench/floors.jsonl" \
-  --corpus "$bench/out-corpus" --stages "$stages" --json "$bench/results.json"
+  --corpus "$bench/out-corpus" --stages "$stages" --json "$bench/results.json" \
+  --double "$double_name" "$double_id" "$two"

@@ -3,7 +3,8 @@
 
 Per log and stage: CPU seconds per frame (user + sys), wall seconds per frame, peak RSS (medians
 over the runs), the stage's floor in the same run and the ratio to it; BEV all-in; the whole
-`make corpus` with -j2 and 2 threads; shard bytes per frame; the projection to the TbV corpus.
+`make corpus` with -j2 and 2 threads; shard bytes per frame; the projection to the TbV corpus;
+and, from a procedural log twice as long, whether the cost per frame and the peak RSS stay flat.
 """
 import argparse
 import json
@@ -57,6 +58,8 @@ def main():
     for name in ("--logs", "--times", "--floors", "--corpus", "--json"):
         parser.add_argument(name, required=True)
     parser.add_argument("--stages", required=True, help="space-separated stage names, in run order")
+    parser.add_argument("--double", nargs=3, metavar=("NAME", "LOG_ID", "OUT"),
+                        help="the 2x log: its name in the times folder, its id and its output folder")
     args = parser.parse_args()
     times, corpus = Path(args.times), Path(args.corpus)
     stages = args.stages.split()
@@ -115,7 +118,29 @@ def main():
     print(f"TbV ({TBV_FRAMES:,} frames), from the mean of the two logs: BEV {p['bev_hours_2_cores']:.1f} h on 2 cores "
           f"({p['with_egoview_hours_2_cores']:.1f} h with the ego-view), shards {p['bev_shard_gb']:.0f} GB BEV + "
           f"{p['egoview_shard_gb']:.0f} GB ego-view")
+    if args.double:
+        results["linearity"] = linearity(args.double, logs[0], times, corpus, stages)
     Path(args.json).write_text(json.dumps(results, indent=2) + "\n")
+
+
+def linearity(double, single, times, corpus, stages):
+    """Per stage, CPU-s per frame and peak RSS of the 2x log against the first benchmark log."""
+    name2, log_id2, out2 = double
+    name1, log_id1 = single
+    frames1, frames2 = frames_of(corpus, log_id1), frames_of(Path(out2), log_id2)
+    print(f"\nlinearity: {name1} ({frames1} frames) against {name2} ({frames2} frames), 1 thread")
+    print(f"{'stage':<12} {'CPU-s/frame':>11} {'2x log':>8} {'ratio':>6} {'RSS MB':>7} {'2x log':>7}")
+    rows = {}
+    for stage in stages:
+        cpu1, _, rss1 = medians(times / f"{name1}.{stage}")
+        cpu2, _, rss2 = medians(times / f"{name2}.{stage}")
+        a, b = cpu1 / frames1, cpu2 / frames2
+        rows[stage] = {"cpu_s_per_frame": a, "cpu_s_per_frame_2x": b, "peak_rss_mb": rss1, "peak_rss_mb_2x": rss2}
+        print(f"{stage:<12} {a:11.3f} {b:8.3f} {b / a if a else 0:6.2f} {rss1:7.0f} {rss2:7.0f}")
+    bev1 = sum(rows[s]["cpu_s_per_frame"] for s in BEV_STAGES if s in rows)
+    bev2 = sum(rows[s]["cpu_s_per_frame_2x"] for s in BEV_STAGES if s in rows)
+    print(f"BEV all-in {bev1:.3f} -> {bev2:.3f} CPU-s/frame ({bev2 / bev1:.2f}x) with {frames2 / frames1:.1f}x the frames")
+    return {"frames": frames1, "frames_2x": frames2, "stages": rows, "bev_all_in_ratio": bev2 / bev1}
 
 
 if __name__ == "__main__":

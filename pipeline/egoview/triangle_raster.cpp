@@ -65,7 +65,10 @@ EgoCanvas::EgoCanvas(const PinholeCamera& camera, double z_near, OcclusionTest o
       z_near_(z_near),
       occlusion_(occlusion),
       image_(camera.height(), camera.width(), CV_8UC3, cv::Scalar(0, 0, 0)),
-      scissor_(0, 0, camera.width(), camera.height()) {}
+      scissor_(0, 0, camera.width(), camera.height()),
+      ray_x_(static_cast<std::size_t>(camera.width())) {
+  for (int c = 0; c < camera.width(); ++c) ray_x_[static_cast<std::size_t>(c)] = (c - camera.cx()) / camera.fx();
+}
 
 ProjectedEntity EgoCanvas::project(const std::vector<CameraTriangle>& triangles) const {
   // Clip everything first: d_max is over the clipped vertices of the whole entity.
@@ -144,7 +147,7 @@ long EgoCanvas::fill_projected(const std::array<Eigen::Vector3d, 3>& uvz, double
       if (!inside(edge(p[from[i]], p[to[i]], c, r), owns[i])) return false;
     return true;
   };
-  const double fx = camera_.fx(), fy = camera_.fy(), cx = camera_.cx(), cy = camera_.cy();
+  const double fy = camera_.fy(), cy = camera_.cy();
   const bool test_depth = occlusion_.depth != nullptr;
   long painted = 0;
   // The scissor limits rows and the written columns only; spans and depths are computed over
@@ -189,7 +192,7 @@ long EgoCanvas::fill_projected(const std::array<Eigen::Vector3d, 3>& uvz, double
       if (!(w > 0.0)) continue;
       if (test_depth) {
         const double z = 1.0 / w;
-        const double x = (c - cx) / fx;
+        const double x = ray_x_[static_cast<std::size_t>(c)];
         const double range = z * std::sqrt(x * x + y_term);
         if (!occlusion_.visible(z, range, d_max, c, r)) continue;
       }

@@ -66,6 +66,7 @@ class EgoCanvas {
   OcclusionTest occlusion_;
   cv::Mat image_;
   cv::Rect scissor_;
+  std::vector<double> ray_x_;  // (col - cx) / fx per column: one division per column, not per pixel
 };
 
 }  // namespace tbv
