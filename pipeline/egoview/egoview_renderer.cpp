@@ -2,6 +2,9 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
+#include <cstdint>
+#include <vector>
 
 #include "egoview/ego_geometry.h"
 #include "egoview/triangle_raster.h"
@@ -48,9 +51,20 @@ class Lifter {
 
   CameraTriangle lift(const Triangle2& t) const {
     CameraTriangle c;
-    for (int i = 0; i < 3; ++i)
-      c[i] = camera_SE3_city_ * Eigen::Vector3d(t[i].x(), t[i].y(), heights_.at(t[i].x(), t[i].y()));
+    for (int i = 0; i < 3; ++i) c[i] = lift(t[i]);
     return c;
+  }
+
+  /// A ground point in the camera frame. Subdivided triangles share their vertices bit for bit
+  /// (each about six times), so the last lifts are kept in a small direct-mapped table keyed by
+  /// the coordinates' bits: a hit returns the very value computed before.
+  Eigen::Vector3d lift(const Eigen::Vector2d& xy) const {
+    const auto bx = std::bit_cast<std::uint64_t>(xy.x()), by = std::bit_cast<std::uint64_t>(xy.y());
+    const std::uint64_t mixed = bx * 0x9E3779B97F4A7C15ull ^ by * 0xC2B2AE3D27D4EB4Full;
+    LiftedPoint& slot = lifted_[static_cast<std::size_t>(mixed >> (64 - kLiftTableBits))];
+    if (slot.used && slot.x_bits == bx && slot.y_bits == by) return slot.camera;
+    slot = {true, bx, by, camera_SE3_city_ * Eigen::Vector3d(xy.x(), xy.y(), heights_.at(xy.x(), xy.y()))};
+    return slot.camera;
   }
 
   bool outside(const CameraTriangle& t, double margin) const {
@@ -62,10 +76,19 @@ class Lifter {
     return false;
   }
 
+  static constexpr int kLiftTableBits = 13;
+  struct LiftedPoint {
+    bool used = false;
+    std::uint64_t x_bits = 0, y_bits = 0;
+    Eigen::Vector3d camera = Eigen::Vector3d::Zero();
+  };
+
   GroundHeights heights_;
   SE3 camera_SE3_city_;
   double max_edge_;
   std::array<Plane, 5> planes_;
+  // A cache only (one Lifter per entities() call, one thread), hence mutable.
+  mutable std::vector<LiftedPoint> lifted_ = std::vector<LiftedPoint>(std::size_t{1} << kLiftTableBits);
 };
 
 /// Collects the painter calls (entities) in order.
