@@ -172,8 +172,8 @@ std::string closest_option(std::string_view key) {
   const OptionSpec* best = nullptr;
   std::size_t best_distance = std::numeric_limits<std::size_t>::max();
   for (const OptionSpec& spec : declared_options()) {
-    const std::size_t length_gap = key.size() > spec.key.size() ? key.size() - spec.key.size()
-                                                                 : spec.key.size() - key.size();
+    const std::size_t length_gap =
+        key.size() > spec.key.size() ? key.size() - spec.key.size() : spec.key.size() - key.size();
     if (length_gap >= best_distance) continue;  // the distance is at least the length gap
     const std::size_t d = edit_distance(key, spec.key, best_distance);
     if (d < best_distance) best = &spec, best_distance = d;

@@ -67,7 +67,8 @@ EgoCanvas::EgoCanvas(const PinholeCamera& camera, double z_near, OcclusionTest o
       image_(camera.height(), camera.width(), CV_8UC3, cv::Scalar(0, 0, 0)),
       scissor_(0, 0, camera.width(), camera.height()),
       ray_x_(static_cast<std::size_t>(camera.width())) {
-  for (int c = 0; c < camera.width(); ++c) ray_x_[static_cast<std::size_t>(c)] = (c - camera.cx()) / camera.fx();
+  for (int c = 0; c < camera.width(); ++c)
+    ray_x_[static_cast<std::size_t>(c)] = (c - camera.cx()) / camera.fx();
 }
 
 ProjectedEntity EgoCanvas::project(const std::vector<CameraTriangle>& triangles) const {

@@ -56,7 +56,8 @@ EmbreeScene::EmbreeScene(const TriangleMesh& city_mesh) {
     const auto& tri = city_mesh.triangles[i];
     for (int k = 0; k < 3; ++k) {
       indices[3 * i + k] = tri[k];
-      const double edge = (city_mesh.vertices[tri[k]] - city_mesh.vertices[tri[(k + 1) % 3]]).head<2>().norm();
+      const double edge =
+          (city_mesh.vertices[tri[k]] - city_mesh.vertices[tri[(k + 1) % 3]]).head<2>().norm();
       longest_edge_ = std::max(longest_edge_, static_cast<float>(edge));
     }
     const Eigen::Vector3d n = (city_mesh.vertices[tri[1]] - city_mesh.vertices[tri[0]])

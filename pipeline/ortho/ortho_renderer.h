@@ -118,8 +118,8 @@ inline constexpr ObservationKey kNoObservation = ~ObservationKey{0};
 /// is a library call: the same result everywhere, as OrthoFootprint.QuantisingMatchesStdRound checks.
 inline std::uint16_t quantise_footprint(double footprint_m) {
   const double x = footprint_m / 1e-5;
-  if (!(x > -0.5)) return 65535;     // NaN, or a negative value rounding below zero
-  if (x >= 65534.5) return 65535;    // rounds to 65535 or more
+  if (!(x > -0.5)) return 65535;          // NaN, or a negative value rounding below zero
+  if (x >= 65534.5) return 65535;         // rounds to 65535 or more
   auto q = static_cast<std::int32_t>(x);  // toward zero; x - q is exact
   if (x - q >= 0.5) ++q;
   return static_cast<std::uint16_t>(q);

@@ -81,21 +81,23 @@ std::size_t plain_edit_distance(const std::string& a, const std::string& b) {
   for (std::size_t j = 0; j <= b.size(); ++j) d[0][j] = j;
   for (std::size_t i = 1; i <= a.size(); ++i)
     for (std::size_t j = 1; j <= b.size(); ++j)
-      d[i][j] = std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
+      d[i][j] =
+          std::min({d[i - 1][j] + 1, d[i][j - 1] + 1, d[i - 1][j - 1] + (a[i - 1] == b[j - 1] ? 0 : 1)});
   return d[a.size()][b.size()];
 }
 
 TEST(Options, TheClosestKeyIsAtTheSmallestEditDistanceEvenForLongKeys) {
   std::vector<std::string> probes = {"x", "ortho", "perturb.fringe", "bev.half_extent", "shard.max_bytes"};
   for (const OptionSpec& spec : declared_options()) {
-    probes.push_back(spec.key.substr(1));                     // a dropped letter
-    probes.push_back(spec.key + "s");                         // an added one
-    probes.push_back(spec.key + std::string(3000, 'z'));      // a pasted tail: only 80 characters count
+    probes.push_back(spec.key.substr(1));                 // a dropped letter
+    probes.push_back(spec.key + "s");                     // an added one
+    probes.push_back(spec.key + std::string(3000, 'z'));  // a pasted tail: only 80 characters count
   }
   for (const std::string& probe : probes) {
     const std::string compared = probe.substr(0, 80);
     std::size_t smallest = std::numeric_limits<std::size_t>::max();
-    for (const OptionSpec& spec : declared_options()) smallest = std::min(smallest, plain_edit_distance(compared, spec.key));
+    for (const OptionSpec& spec : declared_options())
+      smallest = std::min(smallest, plain_edit_distance(compared, spec.key));
     EXPECT_EQ(plain_edit_distance(compared, closest_option(probe)), smallest) << probe.substr(0, 40);
   }
   EXPECT_EQ(closest_option("ortho.max_rang_m"), "ortho.max_range_m");

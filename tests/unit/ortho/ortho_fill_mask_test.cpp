@@ -185,8 +185,10 @@ std::uint16_t quantise_with_std_round(double footprint_m) {
 }
 
 TEST(OrthoFootprint, QuantisingMatchesStdRound) {
-  std::vector<double> values = {0.0, -0.0, 1e-7, -1e-7, -4.9e-6, -5e-6, -5.1e-6, 0.655345, 0.655355, 10.0,
-                                std::nan(""), std::numeric_limits<double>::infinity(), -1.0};
+  std::vector<double> values = {0.0,      -0.0,  1e-7,         -1e-7,
+                                -4.9e-6,  -5e-6, -5.1e-6,      0.655345,
+                                0.655355, 10.0,  std::nan(""), std::numeric_limits<double>::infinity(),
+                                -1.0};
   for (int k = 0; k < 70000; k += 7) {
     const double half = (k + 0.5) * 1e-5;  // near ties, on both sides
     values.insert(values.end(), {half, std::nextafter(half, 0.0), std::nextafter(half, 1.0), k * 1e-5});

@@ -253,7 +253,8 @@ void expect_packet_cast_equals_single_rays(Height height, double pitch_deg, std:
 
 TEST(OrthoRaycast, PacketCastEqualsTheSingleRayReference) {
   expect_packet_cast_equals_single_rays(
-      [](double x, double y) { return kEgo.z() - 1.5 + 0.2 * std::sin(0.7 * x) * std::cos(0.4 * y); }, 25.0, 1000);
+      [](double x, double y) { return kEgo.z() - 1.5 + 0.2 * std::sin(0.7 * x) * std::cos(0.4 * y); }, 25.0,
+      1000);
 }
 
 // A level camera (half its rays above the horizon) in a bowl that rises above it: the rays that
