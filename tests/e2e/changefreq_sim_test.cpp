@@ -69,7 +69,7 @@ TEST(ChangeFrequencySim, VisitedChangedAndShareMatchTheSimulatorTruth) {
   std::string command = testing::shell_quote(testing::binary_dir() / "bin" / "tbv-changefreq") +
                         " --annotations " + testing::shell_quote(root / "annotations.json") + " --json " +
                         testing::shell_quote(report);
-  for (const auto& log : logs) command += " " + testing::shell_quote(log);
+  for (const auto& log : logs) command.append(" ").append(testing::shell_quote(log));
   const auto run = testing::run_command(command);
   ASSERT_EQ(run.exit_code, 0) << run.output;
   EXPECT_NE(run.output.find("visited+changed"), std::string::npos) << run.output;
