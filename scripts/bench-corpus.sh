@@ -83,25 +83,23 @@ export bin config
 # ---- 2. every stage alone, one thread -------------------------------------------------------
 times="$bench/times"
 rm -rf "$times" && mkdir -p "$times"
-one="$bench/out-1thread"
-rm -rf "$one"
-while read -r name id; do
-  for stage in $stages; do
-    echo "== $name: $stage alone, 1 thread, $repeat runs"
-    for ((i = 0; i < repeat; ++i)); do
-      timed "$times/$name.$stage" bash -c 'run_stage "$@"' _ "$stage" "$logs/$id" "$one"
+stages_alone() {  # stages_alone IDS_FILE OUT: every stage of every log listed, REPEAT runs each
+  local logs_dir; logs_dir=$(dirname "$1")
+  rm -rf "$2"
+  while read -r name id; do
+    for stage in $stages; do
+      echo "== $name: $stage alone, 1 thread, $repeat runs"
+      for ((i = 0; i < repeat; ++i)); do
+        timed "$times/$name.$stage" bash -c 'run_stage "$@"' _ "$stage" "$logs_dir/$id" "$2"
+      done
     done
-  done
-done < "$logs/ids.txt"
+  done < "$1"
+}
+one="$bench/out-1thread"
 two="$bench/out-2x"
-rm -rf "$two"
+stages_alone "$logs/ids.txt" "$one"
+stages_alone "$double/ids.txt" "$two"
 read -r double_name double_id < "$double/ids.txt"
-for stage in $stages; do
-  echo "== $double_name: $stage alone, 1 thread, $repeat runs"
-  for ((i = 0; i < repeat; ++i)); do
-    timed "$times/$double_name.$stage" bash -c 'run_stage "$@"' _ "$stage" "$double/$double_id" "$two"
-  done
-done
 
 # ---- 3. the whole make corpus, -j2, 2 threads per stage -------------------------------------
 for ((i = 0; i < repeat; ++i)); do
