@@ -11,8 +11,9 @@
 #    The same for a procedural log twice as long (seed 23, 16 s), to show that the cost per frame
 #    and the peak RSS do not grow with the log.
 # 3. Runs the whole `make corpus` with -j2 and 2 threads per stage, REPEAT times, each from scratch.
-# 4. Measures the floors on the same logs and outputs (tbv-bench-floors: JPEG decode, Embree
-#    packet casting, encode of the outputs) and reads the shard bytes per frame.
+# 4. Measures the floors on the same logs and outputs (tbv-bench-floors: JPEG decode, the depth
+#    buffer of the ground mesh rasterised into each cast image, encode of the outputs; and Embree
+#    packet casting of the same rays for comparison) and reads the shard bytes per frame.
 # 5. Prints the table (scripts/bench_corpus_table.py) and writes BENCH_DIR/results.json.
 set -euo pipefail
 repo=$(cd "$(dirname "$0")/.." && pwd)
@@ -110,7 +111,7 @@ for ((i = 0; i < repeat; ++i)); do
 done
 
 # ---- 4. floors and bytes --------------------------------------------------------------------
-echo "== floors (decode, Embree casting, encode of the outputs), 1 thread"
+echo "== floors (decode, mesh rasterisation, Embree casting, encode of the outputs), 1 thread"
 log_dirs=()
 while read -r name id; do log_dirs+=("$logs/$id"); done < "$logs/ids.txt"
 "$bin/tbv-bench-floors" --config "$config" --out "$one" "${log_dirs[@]}" > "$bench/floors.jsonl"

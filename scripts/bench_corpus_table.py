@@ -46,7 +46,9 @@ def floor_of(stage, floors):
     """The stage's floor in CPU seconds for the whole log (None when it has none)."""
     encode = floors["encode"]
     return {
-        "ortho": floors["decode_cpu_s"] + floors["cast_cpu_s"] + encode["ortho_cpu_s"],
+        # tbv-ortho rasterises the mesh into each image; Embree's cast of the same rays is printed
+        # beside it, for comparison.
+        "ortho": floors["decode_cpu_s"] + floors["raster_cpu_s"] + encode["ortho_cpu_s"],
         "rasterize": encode["rasterize_cpu_s"],
         "perturb": encode["perturb_cpu_s"],
         "egoview": encode["egoview_cpu_s"],
@@ -91,8 +93,9 @@ def main():
         row["shard_mb_per_frame"] = {view: b / frames / 1e6 for view, b in bytes_.items()}
         print(f"BEV all-in {bev:.3f} CPU-s/frame; shard bytes per frame: BEV {bytes_['bev'] / frames / 1e6:.2f} MB,"
               f" ego-view {bytes_['egoview'] / frames / 1e6:.2f} MB")
-        print(f"floors per frame: decode {floor['decode_cpu_s'] / frames:.3f}, Embree cast "
-              f"{floor['cast_cpu_s'] / frames:.3f} CPU-s; encode ortho {floor['encode']['ortho_cpu_s'] / frames:.3f}, "
+        print(f"floors per frame: decode {floor['decode_cpu_s'] / frames:.3f}, mesh rasterisation "
+              f"{floor['raster_cpu_s'] / frames:.3f} (Embree packets of the same rays: "
+              f"{floor['cast_cpu_s'] / frames:.3f}) CPU-s; encode ortho {floor['encode']['ortho_cpu_s'] / frames:.3f}, "
               f"rasterize {floor['encode']['rasterize_cpu_s'] / frames:.3f}, perturb "
               f"{floor['encode']['perturb_cpu_s'] / frames:.3f}, egoview {floor['encode']['egoview_cpu_s'] / frames:.3f}")
         results["logs"].append(row)

@@ -36,7 +36,7 @@ if(TARGET tbv_log)
   tbv_add_unit_tests(log LIBS tbv_log)
 endif()
 if(TARGET tbv_render)
-  tbv_add_unit_tests(render LIBS tbv_render)
+  tbv_add_unit_tests(render LIBS tbv_render opencv_imgcodecs)  # imgcodecs: the PNG tests read back with OpenCV too
 endif()
 if(TARGET tbv_perturb)
   tbv_add_unit_tests(perturb LIBS tbv_perturb tbv_sim)  # tbv_sim: the procedural town's map

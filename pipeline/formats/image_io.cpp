@@ -1,7 +1,7 @@
 #include "formats/image_io.h"
 
-#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
+#include <spng.h>
 #include <turbojpeg.h>
 
 #include <algorithm>
@@ -19,6 +19,7 @@ namespace {
 // Larger images are refused before any allocation: a corrupt header must not make us reserve
 // gigabytes. 2^28 pixels is 16x a 4K frame, far above anything the pipeline handles.
 constexpr long long kMaxPixels = 1LL << 28;
+constexpr std::uint32_t kMaxPngSide = 1u << 16;
 
 struct TjHandleCloser {
   void operator()(void* handle) const { tjDestroy(handle); }
@@ -79,21 +80,6 @@ std::string lower_extension(const std::filesystem::path& path) {
   return ext;
 }
 
-// OpenCV stores colour images as BGR(A); the files and the rest of tbvgen use RGB(A).
-cv::Mat swap_red_blue(const cv::Mat& image) {
-  if (image.channels() == 3) {
-    cv::Mat out;
-    cv::cvtColor(image, out, cv::COLOR_BGR2RGB);
-    return out;
-  }
-  if (image.channels() == 4) {
-    cv::Mat out;
-    cv::cvtColor(image, out, cv::COLOR_BGRA2RGBA);
-    return out;
-  }
-  return image;
-}
-
 }  // namespace
 
 cv::Size jpeg_size(std::string_view bytes, const std::string& where) {
@@ -149,16 +135,50 @@ cv::Mat decode_png(std::string_view bytes, const std::string& where) {
   TBV_CHECK(bytes.size() >= 8 &&
                 std::equal(kSignature, kSignature + 8, reinterpret_cast<const unsigned char*>(bytes.data())),
             where, "not a PNG (bad signature)");
-  cv::Mat decoded;
-  try {
-    const cv::Mat raw(1, static_cast<int>(bytes.size()), CV_8UC1,
-                      const_cast<char*>(bytes.data()));  // imdecode only reads it
-    decoded = cv::imdecode(raw, cv::IMREAD_UNCHANGED);
-  } catch (const cv::Exception& e) {
-    fail(where, "corrupt PNG: {}", e.what());
+  // libspng, not OpenCV's imgcodecs: the same pixels, and a program that reads PNGs then does
+  // not load imgcodecs' ~130 shared libraries (GDAL and its dependencies), which cost every
+  // stage process ~70 ms of start-up.
+  const std::unique_ptr<spng_ctx, void (*)(spng_ctx*)> ctx(spng_ctx_new(0), spng_ctx_free);
+  TBV_CHECK(ctx != nullptr, where, "cannot create a PNG decoder");
+  spng_set_image_limits(ctx.get(), kMaxPngSide, kMaxPngSide);
+  spng_set_png_buffer(ctx.get(), bytes.data(), bytes.size());
+  const auto check = [&where](int status) {
+    if (status != 0) fail(where, "corrupt PNG: {}", spng_strerror(status));
+  };
+  spng_ihdr ihdr{};
+  check(spng_get_ihdr(ctx.get(), &ihdr));
+  TBV_CHECK(static_cast<long long>(ihdr.width) * ihdr.height <= kMaxPixels, where,
+            "PNG of {}x{} pixels is too large", ihdr.width, ihdr.height);
+  spng_trns trns{};
+  const bool has_trns = spng_get_trns(ctx.get(), &trns) == 0;
+  // Gray stays gray, everything else becomes RGB(A): palette images (the maps) are expanded,
+  // with alpha only when they carry transparency.
+  const bool sixteen = ihdr.bit_depth == 16;
+  int format = 0, type = 0;
+  switch (ihdr.color_type) {
+    case SPNG_COLOR_TYPE_GRAYSCALE:
+      format = sixteen ? SPNG_FMT_PNG : SPNG_FMT_G8;
+      type = sixteen ? CV_16UC1 : CV_8UC1;
+      break;
+    case SPNG_COLOR_TYPE_TRUECOLOR:
+      format = sixteen ? SPNG_FMT_PNG : SPNG_FMT_RGB8;
+      type = sixteen ? CV_16UC3 : CV_8UC3;
+      break;
+    case SPNG_COLOR_TYPE_INDEXED:
+      format = has_trns ? SPNG_FMT_RGBA8 : SPNG_FMT_RGB8;
+      type = has_trns ? CV_8UC4 : CV_8UC3;
+      break;
+    default:  // gray + alpha, RGBA
+      format = sixteen ? SPNG_FMT_RGBA16 : SPNG_FMT_RGBA8;
+      type = sixteen ? CV_16UC4 : CV_8UC4;
+      break;
   }
-  TBV_CHECK(!decoded.empty(), where, "corrupt PNG (cv::imdecode failed)");
-  return swap_red_blue(decoded);
+  cv::Mat decoded(static_cast<int>(ihdr.height), static_cast<int>(ihdr.width), type);
+  std::size_t size = 0;
+  check(spng_decoded_image_size(ctx.get(), format, &size));
+  TBV_CHECK(size == decoded.total() * decoded.elemSize(), where, "unexpected PNG layout");
+  check(spng_decode_image(ctx.get(), decoded.data, size, format, 0));  // SPNG_FMT_PNG: host-endian
+  return decoded;
 }
 
 cv::Mat decode_gray_png(std::string_view bytes, const std::string& where) {

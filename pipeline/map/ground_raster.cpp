@@ -2,7 +2,6 @@
 
 #include <cmath>
 #include <limits>
-#include <optional>
 
 #include "core/error.h"
 #include "core/files.h"
@@ -13,12 +12,6 @@ namespace tbv {
 namespace {
 
 constexpr double kNaN = std::numeric_limits<double>::quiet_NaN();
-
-// C-style truncation toward zero, guarded so a huge or NaN coordinate cannot overflow int64.
-std::optional<std::int64_t> truncate_index(double v) {
-  if (!(std::abs(v) < 9.0e18)) return std::nullopt;
-  return static_cast<std::int64_t>(v);
-}
 
 }  // namespace
 
@@ -41,21 +34,6 @@ GroundRaster GroundRaster::load(const std::filesystem::path& npy_path,
   return GroundRaster(array.shape[0], array.shape[1], std::move(array.values), sim2);
 }
 
-float GroundRaster::cell(std::int64_t row, std::int64_t col) const {
-  if (row < 0 || col < 0 || static_cast<std::uint64_t>(row) >= rows_ ||
-      static_cast<std::uint64_t>(col) >= cols_)
-    return std::numeric_limits<float>::quiet_NaN();
-  return heights_[static_cast<std::size_t>(row) * cols_ + static_cast<std::size_t>(col)];
-}
-
-double GroundRaster::height_at(double x, double y) const {
-  const Eigen::Vector2d uv = sim2_.apply(Eigen::Vector2d(x, y));
-  const auto col = truncate_index(uv.x());
-  const auto row = truncate_index(uv.y());
-  if (!col || !row) return kNaN;
-  return cell(*row, *col);
-}
-
 double GroundRaster::height_bilinear(double x, double y) const {
   const Eigen::Vector2d uv = sim2_.apply(Eigen::Vector2d(x, y));
   // Cell (r, c) has its centre at raster coordinate (c + 0.5, r + 0.5).
@@ -73,12 +51,6 @@ double GroundRaster::height_bilinear(double x, double y) const {
   const double top = h00 + fu * (h01 - h00);
   const double bottom = h10 + fu * (h11 - h10);
   return top + fv * (bottom - top);
-}
-
-bool GroundRaster::is_ground(const Eigen::Vector3d& city_point, double threshold_m) const {
-  const double h = height_at(city_point.x(), city_point.y());
-  // Both comparisons are false for NaN, so unknown ground is never ground.
-  return std::abs(city_point.z() - h) <= threshold_m || city_point.z() < h;
 }
 
 }  // namespace tbv

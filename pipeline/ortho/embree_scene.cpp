@@ -42,24 +42,17 @@ EmbreeScene::EmbreeScene(const TriangleMesh& city_mesh) {
       static_cast<unsigned*>(rtcSetNewGeometryBuffer(geometry, RTC_BUFFER_TYPE_INDEX, 0, RTC_FORMAT_UINT3,
                                                      3 * sizeof(unsigned), city_mesh.triangles.size()));
   check_device(device_, "allocating the mesh buffers");
-  local_vertices_.reserve(city_mesh.vertices.size());
   for (std::size_t i = 0; i < city_mesh.vertices.size(); ++i) {
     const Eigen::Vector3f v = to_local(city_mesh.vertices[i]);
     TBV_CHECK(v.allFinite(), kWhere, "vertex {} is not finite", i);
     vertices[3 * i] = v.x();
     vertices[3 * i + 1] = v.y();
     vertices[3 * i + 2] = v.z();
-    local_vertices_.push_back(v);
   }
   normals_.reserve(city_mesh.triangles.size());
   for (std::size_t i = 0; i < city_mesh.triangles.size(); ++i) {
     const auto& tri = city_mesh.triangles[i];
-    for (int k = 0; k < 3; ++k) {
-      indices[3 * i + k] = tri[k];
-      const double edge =
-          (city_mesh.vertices[tri[k]] - city_mesh.vertices[tri[(k + 1) % 3]]).head<2>().norm();
-      longest_edge_ = std::max(longest_edge_, static_cast<float>(edge));
-    }
+    for (int k = 0; k < 3; ++k) indices[3 * i + k] = tri[k];
     const Eigen::Vector3d n = (city_mesh.vertices[tri[1]] - city_mesh.vertices[tri[0]])
                                   .cross(city_mesh.vertices[tri[2]] - city_mesh.vertices[tri[0]]);
     const double norm = n.norm();
@@ -73,19 +66,6 @@ EmbreeScene::EmbreeScene(const TriangleMesh& city_mesh) {
   oneapi::tbb::task_arena single(1);
   single.execute([&] { rtcCommitScene(scene_); });
   check_device(device_, "building the BVH");
-}
-
-HeightRange EmbreeScene::height_range_within(const Eigen::Vector3f& centre, float radius) const {
-  const float reach = radius + longest_edge_;
-  const float reach2 = reach * reach;
-  HeightRange range;
-  for (const Eigen::Vector3f& v : local_vertices_) {
-    const float dx = v.x() - centre.x(), dy = v.y() - centre.y();
-    if (dx * dx + dy * dy > reach2) continue;
-    range.lowest = std::min(range.lowest, v.z());
-    range.highest = std::max(range.highest, v.z());
-  }
-  return range;
 }
 
 EmbreeScene::~EmbreeScene() {

@@ -1,5 +1,6 @@
 #pragma once
-// An Embree 3 scene of a triangle mesh given in CITY coordinates.
+// An Embree 3 scene of a triangle mesh given in CITY coordinates: the inverse mode's occlusion
+// rays, and the ray-at-a-time reference of tests (the raycast mode rasterises, mesh_view.h).
 //
 // Precision: city coordinates reach ~10^4 m, where float32 has a 1 mm ulp, so the scene stores
 // vertices relative to a local origin (the mesh's bounding-box centre rounded to whole metres)
@@ -34,11 +35,6 @@ struct SceneHit {
   std::uint32_t prim = 0;  // triangle index in the mesh
 };
 
-struct HeightRange {
-  float lowest = std::numeric_limits<float>::infinity();
-  float highest = -std::numeric_limits<float>::infinity();
-};
-
 class EmbreeScene {
  public:
   /// tbv::Error("embree scene", ...) for an empty mesh, bad indices or an Embree failure.
@@ -61,14 +57,8 @@ class EmbreeScene {
   }
   std::size_t triangles() const { return normals_.size(); }
 
-  /// Bounds on the height (local z) of every surface point whose xy lies within `radius` of
-  /// `centre`'s xy: the lowest and highest vertex within radius + the longest triangle edge (any
-  /// point of a triangle is within one edge length of each of its vertices). {+inf, -inf} when
-  /// none is. A ray can only hit the mesh where it runs between the two.
-  HeightRange height_range_within(const Eigen::Vector3f& centre, float radius) const;
-
   /// Nearest hit of one ray (local frame, unit direction) in (tnear, tfar]; slow path for tests and
-  /// tools, the renderers use 16-ray packets.
+  /// tools; the inverse renderer casts 16-ray occlusion packets.
   SceneHit intersect(const Eigen::Vector3f& org, const Eigen::Vector3f& dir, float tnear, float tfar) const;
   /// True when some triangle (either face) lies on the ray in (tnear, tfar).
   bool occluded(const Eigen::Vector3f& org, const Eigen::Vector3f& dir, float tnear, float tfar) const;
@@ -78,8 +68,6 @@ class EmbreeScene {
   RTCScene scene_ = nullptr;
   Eigen::Vector3d origin_ = Eigen::Vector3d::Zero();
   std::vector<Eigen::Vector3f> normals_;
-  std::vector<Eigen::Vector3f> local_vertices_;
-  float longest_edge_ = 0.0f;
 };
 
 }  // namespace tbv

@@ -1,5 +1,6 @@
 #include "ortho/hole_fill.h"
 
+#include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/parallel_for.h>
 #include <opencv2/imgproc.hpp>
 
@@ -127,28 +128,42 @@ std::size_t fill_holes(cv::Mat& rgb, cv::Mat& valid, int max_px) {
             "need CV_8UC3 colour and CV_8U mask of one size");
   if (max_px <= 0) return 0;
   std::vector<PendingPixel> pending = hole_pixels(valid, max_px);
-  cv::Mat known = valid != kValidNever;  // 255 for observed (and, pass by pass, filled)
   std::size_t filled = 0;
   std::vector<std::array<std::uint8_t, 4>> result(pending.size());  // rgb + "resolved" flag
+  // A pass reads the colours of the known pixels (valid != never: observed, or filled by an
+  // earlier pass) and writes nothing until all its pixels are computed.
+  const auto mean_of_known_neighbours = [&](PendingPixel p) {
+    int sum[3] = {0, 0, 0}, n = 0;
+    const auto add = [&](int r, int c) {
+      if (valid.ptr<std::uint8_t>(r)[c] == kValidNever) return;
+      const cv::Vec3b& v = rgb.ptr<cv::Vec3b>(r)[c];
+      for (int k = 0; k < 3; ++k) sum[k] += v[k];
+      ++n;
+    };
+    if (p.row > 0 && p.col > 0 && p.row + 1 < rgb.rows && p.col + 1 < rgb.cols) {
+      for (int r = p.row - 1; r <= p.row + 1; ++r)
+        for (int c = p.col - 1; c <= p.col + 1; ++c)
+          if (r != p.row || c != p.col) add(r, c);
+    } else {
+      for (int r = std::max(0, p.row - 1); r <= std::min(rgb.rows - 1, p.row + 1); ++r)
+        for (int c = std::max(0, p.col - 1); c <= std::min(rgb.cols - 1, p.col + 1); ++c)
+          if (r != p.row || c != p.col) add(r, c);
+    }
+    std::array<std::uint8_t, 4> out{0, 0, 0, 0};
+    if (n == 0) return out;
+    for (int k = 0; k < 3; ++k)
+      out[static_cast<std::size_t>(k)] = static_cast<std::uint8_t>((sum[k] + n / 2) / n);
+    out[3] = 1;
+    return out;
+  };
   for (int pass = 0; pass <= 2 * max_px + 1 && !pending.empty(); ++pass) {
-    oneapi::tbb::parallel_for(std::size_t{0}, pending.size(), [&](std::size_t i) {
-      const PendingPixel p = pending[i];
-      int sum[3] = {0, 0, 0}, n = 0;
-      for (int dr = -1; dr <= 1; ++dr)
-        for (int dc = -1; dc <= 1; ++dc) {
-          const int r = p.row + dr, c = p.col + dc;
-          if ((dr == 0 && dc == 0) || r < 0 || c < 0 || r >= rgb.rows || c >= rgb.cols) continue;
-          if (known.at<std::uint8_t>(r, c) == 0) continue;
-          const cv::Vec3b& v = rgb.at<cv::Vec3b>(r, c);
-          for (int k = 0; k < 3; ++k) sum[k] += v[k];
-          ++n;
-        }
-      result[i][3] = n > 0 ? 1 : 0;
-      for (int k = 0; k < 3; ++k) result[i][k] = n > 0 ? static_cast<std::uint8_t>((sum[k] + n / 2) / n) : 0;
-    });
+    oneapi::tbb::parallel_for(oneapi::tbb::blocked_range<std::size_t>(0, pending.size(), 4096),
+                              [&](const oneapi::tbb::blocked_range<std::size_t>& range) {
+                                for (std::size_t i = range.begin(); i != range.end(); ++i)
+                                  result[i] = mean_of_known_neighbours(pending[i]);
+                              });
     // Apply serially in a second step, so each pass reads only the previous pass's pixels.
     std::vector<PendingPixel> still;
-    std::vector<std::array<std::uint8_t, 4>> next;
     for (std::size_t i = 0; i < pending.size(); ++i) {
       const PendingPixel p = pending[i];
       if (result[i][3] == 0) {
@@ -157,7 +172,6 @@ std::size_t fill_holes(cv::Mat& rgb, cv::Mat& valid, int max_px) {
       }
       rgb.at<cv::Vec3b>(p.row, p.col) = cv::Vec3b(result[i][0], result[i][1], result[i][2]);
       valid.at<std::uint8_t>(p.row, p.col) = kValidFilled;
-      known.at<std::uint8_t>(p.row, p.col) = 255;
       ++filled;
     }
     pending.swap(still);

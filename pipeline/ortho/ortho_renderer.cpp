@@ -1,6 +1,5 @@
 #include "ortho/ortho_renderer.h"
 
-#include <embree3/rtcore.h>
 #include <oneapi/tbb/blocked_range.h>
 #include <oneapi/tbb/enumerable_thread_specific.h>
 #include <oneapi/tbb/parallel_for.h>
@@ -14,12 +13,12 @@
 #include "core/error.h"
 #include "ortho/hole_fill.h"
 #include "ortho/inverse_projection.h"
+#include "ortho/mesh_view.h"
 
 namespace tbv {
 namespace {
 
-constexpr int kTilePx = 32;     // cast work unit (pixels per side)
-constexpr int kPacketSide = 4;  // 4x4 = 16-ray packets
+constexpr int kCastBandRows = 16;  // cast work unit: image rows rasterised together
 constexpr int kAggregateBandRows = 8;
 
 double elapsed_ms(std::chrono::steady_clock::time_point start) {
@@ -54,173 +53,125 @@ void add_stats(CastStats& into, const CastStats& s) {
   into.cells += s.cells;
 }
 
-/// lattice_cell() for one canvas with its loop invariants (the rounded centre index) hoisted:
-/// the same double operations as BevCanvas::city_to_pixel and BevCanvas::pixel_index, inline.
+/// lattice_cell() for one canvas with its loop invariants (the rounded centre index) hoisted and
+/// the division by the resolution made a multiplication (the divider is the bottleneck of the
+/// per-hit arithmetic): it can differ from BevCanvas::city_to_pixel only for a point within an
+/// ulp or two of a cell border.
 struct LatticeMapper {
   explicit LatticeMapper(const BevCanvas& canvas)
-      : resolution(canvas.resolution()),
+      : inverse_resolution(1.0 / canvas.resolution()),
         centre(canvas.centre_index()),
         half_px(canvas.half_extent_px()),
         cx(static_cast<int>(std::lround(canvas.centre_index().x()))),
         cy(static_cast<int>(std::lround(canvas.centre_index().y()))) {}
   Eigen::Vector2i cell(const Eigen::Vector3d& city) const {
-    const double col = (city.x() / resolution - centre.x()) + half_px;
-    const double row = half_px - (city.y() / resolution - centre.y());
+    const double col = (city.x() * inverse_resolution - centre.x()) + half_px;
+    const double row = half_px - (city.y() * inverse_resolution - centre.y());
     return {static_cast<int>(std::floor(col + 0.5)) - half_px + cx,
             static_cast<int>(std::floor(row + 0.5)) - half_px - cy};
   }
-  double resolution;
+  double inverse_resolution;
   Eigen::Vector2d centre;
   int half_px, cx, cy;
 };
 
 /// Everything a cast task needs about the image, precomputed once.
 struct CastSetup {
-  const EmbreeScene* scene = nullptr;
+  const MeshView* view = nullptr;
   const CameraImage* image = nullptr;
   const GroundRaster* raster = nullptr;
   const OrthoOptions* options = nullptr;
   const LatticeMapper* lattice = nullptr;
-  Eigen::Matrix3f city_R_cam;
-  Eigen::Vector3f origin_local;
-  float focal = 1.0f;
-  double cx = 0, cy = 0, inv_fx = 1, inv_fy = 1;
-  // The local mesh's height range, widened by 1 cm for rounding: a ray can only hit where it runs
-  // inside this slab (nothing in range lies above or below it), so each ray's interval is clipped
-  // to it. Exact: a hit's t does not depend on the interval, only whether it lies inside.
-  HeightRange ground_slab;
-  // Sky culling of whole packets: the un-normalised ray direction's z is the affine function
-  // sky_a * col + sky_b * row + sky_c of the pixel (its camera-frame z is 1); a ray whose unit
-  // direction has z > sky_limit cannot descend to the slab top within the casting range.
-  double sky_a = 0, sky_b = 0, sky_c = 0;
-  double sky_limit = std::numeric_limits<double>::infinity();
+  Eigen::Matrix3d city_R_cam;
+  Eigen::Vector3d centre;  // camera centre, city frame
+  double focal = 1.0;
 };
 
-/// True when no ray of the 4x4 packet at (col0, row0) can reach the ground slab. A unit
-/// direction's z is at least the un-normalised one's when that is negative (the norm is >= 1),
-/// and an affine function is smallest at a corner, so the corner test is conservative.
-bool packet_sees_only_sky(const CastSetup& s, int col0, int row0) {
-  constexpr double kMargin = 1e-4;
-  const double col = s.sky_a > 0 ? col0 : col0 + kPacketSide - 1;
-  const double row = s.sky_b > 0 ? row0 : row0 + kPacketSide - 1;
-  return s.sky_a * col + s.sky_b * row + s.sky_c > s.sky_limit + kMargin;
-}
+/// The hits of image rows [row0, row1): each unmasked pixel's nearest surface, kept when it is
+/// within range, front-facing and ground, in row-major pixel order.
+/// Per worker thread: the depth buffer of one band and the hits of one row before merging.
+struct CastScratch {
+  std::vector<PixelSurface> surfaces;
+  std::vector<RawHit> row_hits;
+};
 
-/// Counts a skipped packet's rays as cast-and-missed, so the statistics do not depend on it.
-void count_skipped_packet(const CastSetup& s, int col0, int row0, TileResult& out) {
-  const cv::Mat& mask = s.image->mask;
-  for (int row = row0; row < std::min(row0 + kPacketSide, s.image->rgb.rows); ++row)
-    for (int col = col0; col < std::min(col0 + kPacketSide, s.image->rgb.cols); ++col) {
-      if (!mask.empty() && mask.ptr<std::uint8_t>(row)[col] != 0)
-        ++out.stats.masked;
-      else
-        ++out.stats.rays;
-    }
-}
-
-/// The part of (tnear, tfar] where a ray from the camera along the unit `dir` runs inside
-/// s.ground_slab; false when there is none (the sky, and rays that stay above the ground within
-/// the casting range).
-bool clip_to_ground_slab(const CastSetup& s, const Eigen::Vector3f& dir, float& tnear, float& tfar) {
-  const float oz = s.origin_local.z();
-  if (dir.z() == 0.0f) return oz >= s.ground_slab.lowest && oz <= s.ground_slab.highest;
-  const float inverse_dz = 1.0f / dir.z();
-  const float to_high = (s.ground_slab.highest - oz) * inverse_dz;
-  const float to_low = (s.ground_slab.lowest - oz) * inverse_dz;
-  tnear = std::max(tnear, std::min(to_high, to_low));
-  tfar = std::min(tfar, std::max(to_high, to_low));
-  return tnear <= tfar;
-}
-
-void cast_packet(const CastSetup& s, int col0, int row0, TileResult& out) {
-  if (packet_sees_only_sky(s, col0, row0)) {
-    count_skipped_packet(s, col0, row0, out);
-    return;
-  }
-  const cv::Mat& rgb = s.image->rgb;
-  const cv::Mat& mask = s.image->mask;
-  const bool has_mask = !mask.empty();
-  alignas(64) int valid[16];
-  alignas(64) RTCRayHit16 rh;
-  // The 16 directions and intervals first, in a loop with no data-dependent branch, so that the
-  // square roots and divisions of different rays overlap instead of waiting on each other.
-  Eigen::Vector3f dirs[16];
-  float tnear[16], tfar[16];
-  bool reaches_ground[16];
-  for (int k = 0; k < 16; ++k) {
-    const int col = col0 + k % kPacketSide, row = row0 + k / kPacketSide;
-    // PinholeCamera::pixel_ray's formula (ray through the centre of pixel (col, row), real
-    // principal point), inlined in float for speed.
-    const Eigen::Vector3f d_cam(static_cast<float>((col - s.cx) * s.inv_fx),
-                                static_cast<float>((row - s.cy) * s.inv_fy), 1.0f);
-    dirs[k] = (s.city_R_cam * d_cam).normalized();
-    tnear[k] = static_cast<float>(s.options->min_range_m);
-    tfar[k] = static_cast<float>(s.options->max_range_m);
-    reaches_ground[k] = clip_to_ground_slab(s, dirs[k], tnear[k], tfar[k]);
-  }
-  bool any = false;
-  for (int k = 0; k < 16; ++k) {
-    const int col = col0 + k % kPacketSide, row = row0 + k / kPacketSide;
-    valid[k] = 0;
-    rh.ray.tnear[k] = 0.0f;
-    rh.ray.tfar[k] = -1.0f;
-    rh.ray.org_x[k] = rh.ray.org_y[k] = rh.ray.org_z[k] = 0.0f;
-    rh.ray.dir_x[k] = rh.ray.dir_y[k] = 0.0f;
-    rh.ray.dir_z[k] = 1.0f;
-    rh.ray.mask[k] = 0xFFFFFFFFu;
-    rh.ray.flags[k] = 0;
-    rh.ray.time[k] = 0.0f;
-    rh.hit.geomID[k] = RTC_INVALID_GEOMETRY_ID;
-    if (col >= rgb.cols || row >= rgb.rows) continue;
-    if (has_mask && mask.ptr<std::uint8_t>(row)[col] != 0) {
-      ++out.stats.masked;
+/// The hits of one image row, in column order, into scratch.row_hits (returns how many).
+std::size_t cast_row(const CastSetup& s, int row, const PixelSurface* surface, CastScratch& scratch,
+                     CastStats& counts) {
+  const MeshView& view = *s.view;
+  const std::uint8_t* masked = s.image->mask.empty() ? nullptr : s.image->mask.ptr<std::uint8_t>(row);
+  const auto* colours = s.image->rgb.ptr<cv::Vec3b>(row);
+  const std::vector<ViewTriangle>& triangles = view.triangles();
+  const double steps_per_focal = 1.0 / (kFootprintStepM * s.focal);
+  const double max_range = s.options->max_range_m;
+  const GroundRaster* raster = s.options->ground_filter ? s.raster : nullptr;
+  const double threshold = s.options->ground_filter_threshold_m;
+  const double y = view.y(row);
+  RawHit* out = scratch.row_hits.data();
+  std::size_t n = 0;
+  for (int col = 0; col < view.width(); ++col) {
+    if (masked != nullptr && masked[col] != 0) {
+      ++counts.masked;
       continue;
     }
-    ++out.stats.rays;
-    if (!reaches_ground[k]) continue;
-    valid[k] = -1;
-    any = true;
-    rh.ray.org_x[k] = s.origin_local.x();
-    rh.ray.org_y[k] = s.origin_local.y();
-    rh.ray.org_z[k] = s.origin_local.z();
-    rh.ray.dir_x[k] = dirs[k].x();
-    rh.ray.dir_y[k] = dirs[k].y();
-    rh.ray.dir_z[k] = dirs[k].z();
-    rh.ray.tnear[k] = tnear[k];
-    rh.ray.tfar[k] = tfar[k];
-  }
-  if (!any) return;
-  RTCIntersectContext context;
-  rtcInitIntersectContext(&context);
-  context.flags = RTC_INTERSECT_CONTEXT_FLAG_COHERENT;
-  rtcIntersect16(valid, s.scene->handle(), &context, &rh);
-  for (int k = 0; k < 16; ++k) {
-    if (valid[k] == 0 || rh.hit.geomID[k] == RTC_INVALID_GEOMETRY_ID) continue;
-    const std::uint32_t prim = rh.hit.primID[k];
-    const float t = rh.ray.tfar[k];
-    if (!s.scene->front_facing(prim, dirs[k])) {
-      ++out.stats.back_face;
+    ++counts.rays;
+    const PixelSurface& hit = surface[col];
+    if (hit.triangle < 0) continue;
+    const double x = view.x(col);
+    const double length = std::sqrt(x * x + y * y + 1.0);  // of the ray (x, y, 1)
+    if (hit.t * length > max_range) continue;
+    const ViewTriangle& tri = triangles[static_cast<std::size_t>(hit.triangle)];
+    const double normal_dot_ray = edge_value(tri.normal, x, y);
+    if (!(normal_dot_ray < 0.0)) {  // the nearest surface turns its back: the camera is under it
+      ++counts.back_face;
       continue;
     }
-    const Eigen::Vector3d city = s.scene->to_city(s.origin_local + t * dirs[k]);
-    if (s.raster != nullptr && s.options->ground_filter &&
-        !s.raster->is_ground(city, s.options->ground_filter_threshold_m)) {
-      ++out.stats.not_ground;
+    const Eigen::Vector3d city = s.centre + s.city_R_cam * Eigen::Vector3d(hit.t * x, hit.t * y, hit.t);
+    if (raster != nullptr && !raster->is_ground(city, threshold)) {
+      ++counts.not_ground;
       continue;
     }
-    ++out.stats.hits;
-    const double cos_incidence = std::abs(s.scene->normal(prim).dot(dirs[k]));
-    // Filled in place: a RawHit assembled on the stack and copied in stalled on the copy's
-    // 16-byte load of the fields just stored (store forwarding).
-    RawHit& hit = out.hits.emplace_back();
+    ++counts.hits;
+    // pixel_footprint_m(t, cos) in steps, with t = hit.t * length and
+    // cos = -normal_dot_ray / (|normal| * length): one square root and one division.
+    const double cos_times_length =
+        std::max(-normal_dot_ray * tri.inverse_normal_norm, kMinCosIncidence * length);
+    RawHit& raw = out[n++];
+    raw.footprint_q =
+        quantise_footprint_steps(steps_per_focal * hit.t * length * std::sqrt(length / cos_times_length));
     const Eigen::Vector2i cell = s.lattice->cell(city);
-    hit.gcol = cell.x();
-    hit.grow = cell.y();
-    hit.footprint_q = quantise_footprint(pixel_footprint_m(t, cos_incidence, s.focal));
-    const int col = col0 + k % kPacketSide, row = row0 + k / kPacketSide;
-    const cv::Vec3b& c = rgb.at<cv::Vec3b>(row, col);
-    hit.rgb = {c[0], c[1], c[2]};
+    raw.gcol = cell.x();
+    raw.grow = cell.y();
+    raw.rgb = {colours[col][0], colours[col][1], colours[col][2]};
   }
+  return n;
+}
+
+/// The hits of image rows [row0, row1): each unmasked pixel's nearest surface, kept when it is
+/// within range, front-facing and ground, in row-major pixel order.
+void cast_rows(const CastSetup& s, int row0, int row1, CastScratch& scratch, TileResult& out) {
+  const MeshView& view = *s.view;
+  PixelSurface* const surfaces = scratch.surfaces.data();
+  view.nearest_surfaces(row0, row1, surfaces);
+  CastStats counts;
+  for (int row = row0; row < row1; ++row) {
+    const std::size_t n =
+        cast_row(s, row, surfaces + static_cast<std::ptrdiff_t>(row - row0) * view.width(), scratch, counts);
+    // Neighbouring pixels often land in the same cell: a hit is merged into the one before it
+    // when they do, by the de-duplication's own rule (the smaller footprint; on a tie the
+    // earlier), which gives the same samples as keeping both and more than halves the
+    // de-duplication's input.
+    for (std::size_t i = 0; i < n; ++i) {
+      const RawHit& hit = scratch.row_hits[i];
+      if (!out.hits.empty() && out.hits.back().gcol == hit.gcol && out.hits.back().grow == hit.grow) {
+        RawHit& kept = out.hits.back();
+        if (hit.footprint_q < kept.footprint_q) kept = hit;
+        continue;
+      }
+      out.hits.push_back(hit);
+    }
+  }
+  add_stats(out.stats, counts);
 }
 
 /// The best hit of each cell among by_row[begin, end) (one lattice row), appended to `row` in
@@ -387,7 +338,7 @@ Eigen::Vector2i lattice_to_pixel(const BevCanvas& canvas, std::int32_t gcol, std
   return {gcol + h - cx, grow + h + cy};
 }
 
-ImageHits cast_image(const EmbreeScene& scene, const CameraImage& image, const GroundRaster* raster,
+ImageHits cast_image(const TriangleMesh& city_mesh, const CameraImage& image, const GroundRaster* raster,
                      const OrthoOptions& options, const BevCanvasSpec& spec, CastStats* stats) {
   const PinholeCamera& camera = image.camera;
   TBV_CHECK(
@@ -399,47 +350,39 @@ ImageHits cast_image(const EmbreeScene& scene, const CameraImage& image, const G
   const SE3 city_SE3_cam = image.city_SE3_camera();
   const BevCanvas canvas(city_SE3_cam.translation().head<2>(), snapped(spec));
   const LatticeMapper lattice(canvas);
+  const MeshView view(city_mesh, camera, city_SE3_cam, options.min_range_m, options.max_range_m);
   CastSetup setup;
-  setup.scene = &scene;
+  setup.view = &view;
   setup.image = &image;
   setup.raster = raster;
   setup.options = &options;
   setup.lattice = &lattice;
-  setup.city_R_cam = city_SE3_cam.rotation().cast<float>();
-  setup.origin_local = scene.to_local(city_SE3_cam.translation());
-  setup.focal = static_cast<float>(std::sqrt(camera.fx() * camera.fy()));
-  setup.cx = camera.cx();
-  setup.cy = camera.cy();
-  setup.inv_fx = 1.0 / camera.fx();
-  setup.inv_fy = 1.0 / camera.fy();
-  constexpr float kRoundingMarginM = 0.01f;
-  setup.ground_slab = scene.height_range_within(setup.origin_local, static_cast<float>(options.max_range_m));
-  setup.ground_slab.lowest -= kRoundingMarginM;
-  setup.ground_slab.highest += kRoundingMarginM;
-  const Eigen::Matrix3d R = city_SE3_cam.rotation();
-  setup.sky_a = R(2, 0) / camera.fx();
-  setup.sky_b = R(2, 1) / camera.fy();
-  setup.sky_c = R(2, 2) - R(2, 0) * camera.cx() / camera.fx() - R(2, 1) * camera.cy() / camera.fy();
-  const double height_above_slab = setup.origin_local.z() - setup.ground_slab.highest;
-  if (height_above_slab > 0.0) setup.sky_limit = -height_above_slab / options.max_range_m;
+  setup.city_R_cam = city_SE3_cam.rotation();
+  setup.centre = city_SE3_cam.translation();
+  setup.focal = std::sqrt(camera.fx() * camera.fy());
 
-  const int tiles_x = (camera.width() + kTilePx - 1) / kTilePx;
-  const int tiles_y = (camera.height() + kTilePx - 1) / kTilePx;
-  std::vector<TileResult> tiles(static_cast<std::size_t>(tiles_x) * static_cast<std::size_t>(tiles_y));
-  oneapi::tbb::parallel_for(std::size_t{0}, tiles.size(), [&](std::size_t t) {
-    const int col0 = static_cast<int>(t % static_cast<std::size_t>(tiles_x)) * kTilePx;
-    const int row0 = static_cast<int>(t / static_cast<std::size_t>(tiles_x)) * kTilePx;
-    tiles[t].hits.reserve(kTilePx * kTilePx);
-    for (int r = row0; r < std::min(row0 + kTilePx, camera.height()); r += kPacketSide)
-      for (int c = col0; c < std::min(col0 + kTilePx, camera.width()); c += kPacketSide)
-        cast_packet(setup, c, r, tiles[t]);
+  const int bands = (camera.height() + kCastBandRows - 1) / kCastBandRows;
+  std::vector<TileResult> results(static_cast<std::size_t>(bands));
+  oneapi::tbb::enumerable_thread_specific<CastScratch> scratch([&camera] {
+    CastScratch s;
+    const auto width = static_cast<std::size_t>(camera.width());
+    s.surfaces.resize(kCastBandRows * width);
+    s.row_hits.resize(width);
+    return s;
+  });
+  oneapi::tbb::parallel_for(0, bands, [&](int band) {
+    const int row0 = band * kCastBandRows;
+    const int row1 = std::min(camera.height(), row0 + kCastBandRows);
+    TileResult& result = results[static_cast<std::size_t>(band)];
+    result.hits.reserve(static_cast<std::size_t>(row1 - row0) * camera.width());
+    cast_rows(setup, row0, row1, scratch.local(), result);
   });
   ImageHits out;
   out.camera_index = image.camera_index;
   out.sequence = image.sequence;
-  deduplicate(tiles, out);
+  deduplicate(results, out);
   if (stats != nullptr) {
-    for (const TileResult& t : tiles) add_stats(*stats, t.stats);
+    for (const TileResult& r : results) add_stats(*stats, r.stats);
     stats->cells += out.samples.size();
   }
   return out;
@@ -459,7 +402,7 @@ void OrthoImageRenderer::add_image(CameraImage image) {
   const auto capacity = static_cast<std::size_t>(options_.ring_buffer_per_camera);
   if (options_.mode == OrthoMode::raycast) {
     const auto start = std::chrono::steady_clock::now();
-    ImageHits hits = cast_image(scene_, image, raster_, options_, spec_, &cast_stats_);
+    ImageHits hits = cast_image(mesh_, image, raster_, options_, spec_, &cast_stats_);
     times_.cast_ms += elapsed_ms(start);
     hits_.try_emplace(image.camera_index, capacity).first->second.push(std::move(hits));
     return;

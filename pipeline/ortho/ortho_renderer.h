@@ -3,8 +3,9 @@
 // (docs/method.md §4; docs/stages/ortho.md). Two modes:
 //
 //  * raycast (the TbV method, improved): every unmasked pixel of an image is cast ONCE when the
-//    image enters its camera's ring buffer (Embree coherent 4x4 packets through the pixel
-//    centres, nearest front-facing hit within max_range_m, ground filter); the hits are kept as
+//    image enters its camera's ring buffer (the nearest front-facing surface through each pixel
+//    centre within max_range_m, found by rasterising the mesh into the image, mesh_view.h; ground
+//    filter); the hits are kept as
 //    a compact per-image list of BEV lattice cells (one sample per cell, the best view of that
 //    image) and every frame just aggregates the lists that are in the buffers;
 //  * inverse: every BEV pixel's ground point (height from the mesh rasterised onto the canvas)
@@ -116,19 +117,24 @@ inline constexpr ObservationKey kNoObservation = ~ObservationKey{0};
 /// Inline, as the next one: both run once per ray hit.
 /// std::round (halves away from zero) done by truncation, as on x86-64 without SSE4.1 std::round
 /// is a library call: the same result everywhere, as OrthoFootprint.QuantisingMatchesStdRound checks.
-inline std::uint16_t quantise_footprint(double footprint_m) {
-  const double x = footprint_m / 1e-5;
+inline constexpr double kFootprintStepM = 1e-5;
+/// quantise_footprint of a footprint already expressed in steps of kFootprintStepM.
+inline std::uint16_t quantise_footprint_steps(double x) {
   if (!(x > -0.5)) return 65535;          // NaN, or a negative value rounding below zero
   if (x >= 65534.5) return 65535;         // rounds to 65535 or more
   auto q = static_cast<std::int32_t>(x);  // toward zero; x - q is exact
   if (x - q >= 0.5) ++q;
   return static_cast<std::uint16_t>(q);
 }
+inline std::uint16_t quantise_footprint(double footprint_m) {
+  return quantise_footprint_steps(footprint_m / kFootprintStepM);
+}
 ObservationKey observation_key(std::uint16_t footprint_q, std::uint32_t sequence, int camera_index);
 /// Ground footprint (m) of an image pixel at distance d whose ray meets the surface with
 /// |cos(incidence)| = cos_incidence: d / (f sqrt(cos)), the square root of the footprint area.
+inline constexpr double kMinCosIncidence = 1e-6;  // grazing views are clamped to this
 inline double pixel_footprint_m(double distance_m, double cos_incidence, double focal_px) {
-  return distance_m / (focal_px * std::sqrt(std::max(cos_incidence, 1e-6)));
+  return distance_m / (focal_px * std::sqrt(std::max(cos_incidence, kMinCosIncidence)));
 }
 
 /// One BEV cell observed by an image (raycast mode): 12 bytes.
@@ -167,9 +173,10 @@ struct CastStats {
 Eigen::Vector2i lattice_cell(const BevCanvas& canvas, const Eigen::Vector2d& city_xy);
 Eigen::Vector2i lattice_to_pixel(const BevCanvas& canvas, std::int32_t gcol, std::int32_t grow);
 
-/// Casts every unmasked pixel centre of `image` (raycast mode). `raster` may be null (no
-/// ground filter). Parallel over 32x32-pixel tiles; the result does not depend on the thread count.
-ImageHits cast_image(const EmbreeScene& scene, const CameraImage& image, const GroundRaster* raster,
+/// Casts every unmasked pixel centre of `image` onto `city_mesh` (raycast mode). `raster` may be
+/// null (no ground filter). Parallel over bands of image rows; the result does not depend on the
+/// thread count.
+ImageHits cast_image(const TriangleMesh& city_mesh, const CameraImage& image, const GroundRaster* raster,
                      const OrthoOptions& options, const BevCanvasSpec& spec, CastStats* stats = nullptr);
 
 /// A rendered frame. valid: 255 observed, 128 filled from neighbours, 0 never observed.

@@ -1,6 +1,5 @@
 # Google Benchmark programs: tests/bench/<name>_bench.cpp -> bin/tbv_bench_<name>, linked with every wing.
 file(GLOB bench_sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/*_bench.cpp)
-pkg_check_modules(SPNG REQUIRED IMPORTED_TARGET spng)  # png_bench compares libspng's encoder
 set(tbv_all_wings "")
 foreach(wing core geometry formats map log render ortho perturb egoview labels sim corpus)
   if(TARGET tbv_${wing})
@@ -17,7 +16,9 @@ foreach(src IN LISTS bench_sources)
   target_include_directories(tbv_bench_${name} PRIVATE ${PROJECT_SOURCE_DIR}/tests/support)  # header-only helpers
   tbv_target_defaults(tbv_bench_${name})
 endforeach()
-target_link_libraries(tbv_bench_png PRIVATE PkgConfig::SPNG)
+# OpenCV's encoder is what these two compare the pipeline's PNG writer with.
+target_link_libraries(tbv_bench_png PRIVATE PkgConfig::SPNG opencv_imgcodecs)
+target_link_libraries(tbv_bench_render PRIVATE opencv_imgcodecs)
 
 # The floors of `make bench-corpus` (scripts/bench-corpus.sh), measured on a run's own logs.
 add_executable(tbv-bench-floors corpus_floors.cpp)

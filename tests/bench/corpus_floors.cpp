@@ -1,8 +1,11 @@
 // tbv-bench-floors: the floors of `make bench-corpus`, measured on the same logs and outputs as the
 // stages, on one thread (CPU seconds of this thread):
 //   decode  every camera JPEG the BEV loop casts (ingest's cast sweeps), at ortho's decode scale;
+//   raster  the depth buffer alone of the same images: the ground mesh rasterised into each image
+//           (ortho/mesh_view.h, what tbv-ortho's cast does before it uses the hits);
 //   cast    Embree coherent 16-ray packets (4 x 4 pixels) of the same images' pixel rays against
-//           the log's ground mesh, nothing done with the hits;
+//           the log's ground mesh, nothing done with the hits: what casting the rays one by one
+//           would cost, for comparison;
 //   encode  each stage's image outputs encoded again from their decoded pixels with the
 //           pipeline's encoders: ortho (sensor JPEG + valid PNG), rasterize and perturb (map
 //           PNGs), egoview (ego map PNGs).
@@ -26,6 +29,7 @@
 #include "log/ingest_shard.h"
 #include "ortho/embree_scene.h"
 #include "ortho/ground_mesh.h"
+#include "ortho/mesh_view.h"
 #include "ortho/ortho_renderer.h"
 
 namespace tbv {
@@ -87,6 +91,20 @@ std::size_t cast_packets(const EmbreeScene& scene, const CastImage& image, float
   return static_cast<std::size_t>(camera.width()) * static_cast<std::size_t>(camera.height());
 }
 
+// The nearest surface through every pixel of `image`, in bands of 16 rows as tbv-ortho does.
+void rasterise(const TriangleMesh& mesh, const CastImage& image, const OrthoOptions& options) {
+  const MeshView view(mesh, image.camera, image.city_SE3_camera, options.min_range_m, options.max_range_m);
+  constexpr int kBand = 16;
+  std::vector<PixelSurface> band(static_cast<std::size_t>(kBand) * static_cast<std::size_t>(view.width()));
+  double sink = 0.0;
+  for (int row0 = 0; row0 < view.height(); row0 += kBand) {
+    view.nearest_surfaces(row0, std::min(view.height(), row0 + kBand), band.data());
+    sink += band[0].t;
+  }
+  volatile double keep = sink;
+  (void)keep;
+}
+
 std::vector<fs::path> files_ending(const fs::path& dir, const std::string& suffix) {
   std::vector<fs::path> out;
   if (!fs::is_directory(dir)) return out;
@@ -129,7 +147,7 @@ nlohmann::json floors_of_log(const fs::path& log_dir, const fs::path& out, const
   const nlohmann::json mesh_record = nlohmann::json::parse(read_file(mesh_dir / "mesh.json"));
   const TriangleMesh mesh = load_ground_mesh(mesh_dir / "mesh.drc", mesh_record.at("cell_m").get<double>());
   const EmbreeScene scene(mesh);
-  double decode_s = 0.0, cast_s = 0.0;
+  double decode_s = 0.0, raster_s = 0.0, cast_s = 0.0;
   std::size_t images = 0, rays = 0;
   for (const ShardSweep& sweep : shard.sweeps) {
     if (!sweep.is_cast) continue;
@@ -145,6 +163,9 @@ nlohmann::json floors_of_log(const fs::path& log_dir, const fs::path& out, const
       const CastImage cast{full.scaled(static_cast<double>(rgb.cols) / full.width()),
                            shard.city_SE3_ego(shard_image->timestamp_ns) * full.ego_SE3_camera()};
       start = thread_cpu_s();
+      rasterise(mesh, cast, options);
+      raster_s += thread_cpu_s() - start;
+      start = thread_cpu_s();
       rays += cast_packets(scene, cast, static_cast<float>(options.max_range_m));
       cast_s += thread_cpu_s() - start;
       ++images;
@@ -158,19 +179,21 @@ nlohmann::json floors_of_log(const fs::path& log_dir, const fs::path& out, const
       {"rasterize_cpu_s", encode_cpu_s(files_ending(root / "rasterize", ".map.png"), quality)},
       {"perturb_cpu_s", encode_cpu_s(files_ending(root / "perturb", ".map.png"), quality)},
       {"egoview_cpu_s", encode_cpu_s(files_ending(root / "egoview", ".ego_map.png"), quality)}};
-  return {{"log_id", log_id},         {"frames", shard.frames.size()}, {"images", images}, {"rays", rays},
-          {"decode_cpu_s", decode_s}, {"cast_cpu_s", cast_s},          {"encode", encode}};
+  return {{"log_id", log_id},         {"frames", shard.frames.size()},
+          {"images", images},         {"rays", rays},
+          {"decode_cpu_s", decode_s}, {"raster_cpu_s", raster_s},
+          {"cast_cpu_s", cast_s},     {"encode", encode}};
 }
 
 }  // namespace
 }  // namespace tbv
 
 int main(int argc, char** argv) {
-  tbv::ToolCli cli(
-      {"tbv-bench-floors",
-       "The floors of make bench-corpus: decode, Embree casting and encode of a run's logs, one thread",
-       {"bev", "ortho"},
-       false});
+  tbv::ToolCli cli({"tbv-bench-floors",
+                    "The floors of make bench-corpus: decode, rasterisation, Embree casting and encode of a "
+                    "run's logs, one thread",
+                    {"bev", "ortho"},
+                    false});
   std::string out;
   std::vector<std::string> logs;
   cli.app().add_option("--out", out, "The run's OUT directory")->required()->check(CLI::ExistingDirectory);

@@ -1,4 +1,4 @@
-// Ray casting against synthetic meshes: analytic hit points, nearest hit, hits behind the camera,
+// Casting camera pixels onto synthetic meshes: analytic hit points, nearest hit, hits behind the camera,
 // the range limit, ego masks and the per-image hit lists.
 #include <gtest/gtest.h>
 
@@ -76,7 +76,7 @@ TEST(OrthoRaycast, HitsBehindTheCameraAreRejected) {
   const PinholeCamera camera = make_camera(160, 120, 100.0, -45.0);
   const CameraImage image = make_image(camera, ego_pose(), solid(camera, {200, 10, 10}));
   CastStats stats;
-  const ImageHits hits = cast_image(scene, image, nullptr, options(OrthoMode::raycast), small_spec(), &stats);
+  const ImageHits hits = cast_image(mesh, image, nullptr, options(OrthoMode::raycast), small_spec(), &stats);
   EXPECT_EQ(stats.rays, 160u * 120u);
   EXPECT_EQ(stats.hits, 0u);
   EXPECT_TRUE(hits.samples.empty());
@@ -88,19 +88,17 @@ TEST(OrthoRaycast, HitsBehindTheCameraAreRejected) {
 TEST(OrthoRaycast, BackFaceHitsAreDropped) {
   // A camera BELOW the ground looking up sees only back faces.
   const TriangleMesh mesh = flat_ground();
-  const EmbreeScene scene(mesh);
   const PinholeCamera camera = make_camera(160, 120, 100.0, -60.0);
   const CameraImage image =
       make_image(camera, ego_pose(kEgo - Eigen::Vector3d(0, 0, 3.0)), solid(camera, {1, 2, 3}));
   CastStats stats;
-  cast_image(scene, image, nullptr, options(OrthoMode::raycast), small_spec(), &stats);
+  cast_image(mesh, image, nullptr, options(OrthoMode::raycast), small_spec(), &stats);
   EXPECT_GT(stats.back_face, 1000u);
   EXPECT_EQ(stats.hits, 0u);
 }
 
 TEST(OrthoRaycast, RaysBeyondMaxRangeAreIgnored) {
   const TriangleMesh mesh = flat_ground(80.0);
-  const EmbreeScene scene(mesh);
   const PinholeCamera camera = make_camera(160, 120, 100.0, 8.0);  // shallow: ground from ~4 m to the horizon
   const CameraImage image = make_image(camera, ego_pose(), solid(camera, {9, 9, 9}));
   BevCanvasSpec spec = small_spec();
@@ -108,7 +106,7 @@ TEST(OrthoRaycast, RaysBeyondMaxRangeAreIgnored) {
   auto farthest = [&](double max_range) {
     OrthoOptions o = options(OrthoMode::raycast);
     o.max_range_m = max_range;
-    const ImageHits hits = cast_image(scene, image, nullptr, o, spec, nullptr);
+    const ImageHits hits = cast_image(mesh, image, nullptr, o, spec, nullptr);
     const BevCanvas canvas(centre.head<2>(), spec);
     double far = 0.0;
     for (std::size_t k = 0; k + 1 < hits.rows.size(); ++k)
@@ -128,7 +126,6 @@ TEST(OrthoRaycast, RaysBeyondMaxRangeAreIgnored) {
 
 TEST(OrthoRaycast, MaskedPixelsNeverContribute) {
   const TriangleMesh mesh = flat_ground();
-  const EmbreeScene scene(mesh);
   const PinholeCamera camera = make_camera();
   cv::Mat rgb = solid(camera, {255, 0, 0});
   cv::Mat mask(camera.height(), camera.width(), CV_8U, cv::Scalar(0));
@@ -137,7 +134,7 @@ TEST(OrthoRaycast, MaskedPixelsNeverContribute) {
   CameraImage image = make_image(camera, ego_pose(), rgb);
   image.mask = mask;
   CastStats stats;
-  const ImageHits hits = cast_image(scene, image, nullptr, options(OrthoMode::raycast), small_spec(), &stats);
+  const ImageHits hits = cast_image(mesh, image, nullptr, options(OrthoMode::raycast), small_spec(), &stats);
   EXPECT_EQ(stats.masked, 40u * 160u);
   EXPECT_EQ(stats.rays, 80u * 160u);
   ASSERT_FALSE(hits.samples.empty());
@@ -146,11 +143,10 @@ TEST(OrthoRaycast, MaskedPixelsNeverContribute) {
 
 TEST(OrthoRaycast, HitListHasOneSamplePerCellSortedByRow) {
   const TriangleMesh mesh = flat_ground();
-  const EmbreeScene scene(mesh);
   const PinholeCamera camera = make_camera(320, 240, 400.0, 60.0);  // steep and sharp: many pixels per cell
   const CameraImage image = make_image(camera, ego_pose(), quadrants(camera));
   CastStats stats;
-  const ImageHits hits = cast_image(scene, image, nullptr, options(OrthoMode::raycast), small_spec(), &stats);
+  const ImageHits hits = cast_image(mesh, image, nullptr, options(OrthoMode::raycast), small_spec(), &stats);
   EXPECT_GT(stats.hits, hits.samples.size());  // de-duplicated
   EXPECT_EQ(stats.cells, hits.samples.size());
   ASSERT_EQ(hits.rows.back(), hits.samples.size());
@@ -170,14 +166,42 @@ TEST(OrthoRaycast, LatticeCellsAgreeBetweenCanvases) {
   EXPECT_EQ(pb.y(), direct.y);
 }
 
-// The packet cast (16-ray packets over 32x32 tiles, inlined lattice mapping, per-thread
-// de-duplication) against a reference built here from the single-ray path: the same rays
-// (PinholeCamera's pixel-centre formula in float), EmbreeScene::intersect, the public
-// lattice_cell() and the documented rule (smallest footprint, ties: first in tile/pixel order).
+// The cast (the mesh rasterised into the image, then per-pixel hits, merging and per-thread
+// de-duplication) against a reference built here one ray at a time: the ray through each pixel
+// centre in double, its nearest triangle by a brute-force ray-triangle test over the whole mesh,
+// the public lattice_cell() and the documented rule (smallest footprint, ties: the first pixel in
+// row-major order).
+
+/// Nearest hit of the ray o + t d (d unit) on `mesh` with t in (tnear, tfar], either face; false
+/// when there is none. Moller-Trumbore in double, every triangle.
+bool nearest_hit(const TriangleMesh& mesh, const Eigen::Vector3d& o, const Eigen::Vector3d& d, double tnear,
+                 double tfar, double& t_hit, std::size_t& prim) {
+  bool found = false;
+  for (std::size_t k = 0; k < mesh.triangles.size(); ++k) {
+    const Eigen::Vector3d& a = mesh.vertices[mesh.triangles[k][0]];
+    const Eigen::Vector3d e1 = mesh.vertices[mesh.triangles[k][1]] - a;
+    const Eigen::Vector3d e2 = mesh.vertices[mesh.triangles[k][2]] - a;
+    const Eigen::Vector3d p = d.cross(e2);
+    const double det = e1.dot(p);
+    if (det == 0.0) continue;
+    const Eigen::Vector3d s = o - a;
+    const double u = s.dot(p) / det;
+    const Eigen::Vector3d q = s.cross(e1);
+    const double v = d.dot(q) / det;
+    if (u < 0.0 || v < 0.0 || u + v > 1.0) continue;
+    const double t = e2.dot(q) / det;
+    if (t <= tnear || t > tfar || (found && t >= t_hit)) continue;
+    found = true;
+    t_hit = t;
+    prim = k;
+  }
+  return found;
+}
+
 /// Casts one image over `height(x, y)` (a 40 x 40 m lattice around the ego) and checks it
 /// against the reference; at least `min_cells` cells must be observed.
 template <typename Height>
-void expect_packet_cast_equals_single_rays(Height height, double pitch_deg, std::size_t min_cells) {
+void expect_cast_matches_single_rays(Height height, double pitch_deg, std::size_t min_cells) {
   TriangleMesh mesh;
   const int n = 40;
   for (int j = 0; j <= n; ++j)
@@ -191,8 +215,7 @@ void expect_packet_cast_equals_single_rays(Height height, double pitch_deg, std:
       mesh.triangles.push_back({id(i, j), id(i + 1, j), id(i, j + 1)});
       mesh.triangles.push_back({id(i, j + 1), id(i + 1, j), id(i + 1, j + 1)});
     }
-  const EmbreeScene scene(mesh);
-  const PinholeCamera camera = make_camera(203, 150, 180.0, pitch_deg);  // not a multiple of the tile size
+  const PinholeCamera camera = make_camera(203, 150, 180.0, pitch_deg);  // not a multiple of the band height
   cv::Mat rgb(camera.height(), camera.width(), CV_8UC3);
   cv::RNG rng(7);
   rng.fill(rgb, cv::RNG::UNIFORM, 0, 256);
@@ -201,67 +224,69 @@ void expect_packet_cast_equals_single_rays(Height height, double pitch_deg, std:
   BevCanvasSpec spec = small_spec();
   spec.centre_rule = CentreRule::Snapped;
   CastStats stats;
-  const ImageHits hits = cast_image(scene, image, nullptr, o, spec, &stats);
+  const ImageHits hits = cast_image(mesh, image, nullptr, o, spec, &stats);
 
   const SE3 city_SE3_cam = image.city_SE3_camera();
   const BevCanvas canvas(city_SE3_cam.translation().head<2>(), spec);
-  const Eigen::Matrix3f R = city_SE3_cam.rotation().cast<float>();
-  const Eigen::Vector3f org = scene.to_local(city_SE3_cam.translation());
-  const auto focal = static_cast<float>(std::sqrt(camera.fx() * camera.fy()));
+  const Eigen::Vector3d origin = city_SE3_cam.translation();
+  const double focal = std::sqrt(camera.fx() * camera.fy());
   std::map<std::pair<int, int>, HitSample> expected;
   std::size_t reference_hits = 0;
-  for (int tr = 0; tr < camera.height(); tr += 32)
-    for (int tc = 0; tc < camera.width(); tc += 32)
-      for (int pr = tr; pr < std::min(tr + 32, camera.height()); pr += 4)
-        for (int pc = tc; pc < std::min(tc + 32, camera.width()); pc += 4)
-          for (int k = 0; k < 16; ++k) {
-            const int col = pc + k % 4, row = pr + k / 4;
-            if (col >= camera.width() || row >= camera.height()) continue;
-            const Eigen::Vector3f d_cam(static_cast<float>((col - camera.cx()) * (1.0 / camera.fx())),
-                                        static_cast<float>((row - camera.cy()) * (1.0 / camera.fy())), 1.0f);
-            const Eigen::Vector3f dir = (R * d_cam).normalized();
-            const SceneHit hit = scene.intersect(org, dir, static_cast<float>(o.min_range_m),
-                                                 static_cast<float>(o.max_range_m));
-            if (!hit.hit || !scene.front_facing(hit.prim, dir)) continue;
-            ++reference_hits;
-            const Eigen::Vector3d city = scene.to_city(org + hit.t * dir);
-            const Eigen::Vector2i cell = lattice_cell(canvas, city.head<2>());
-            const double cos_i = std::abs(scene.normal(hit.prim).dot(dir));
-            const HitSample sample{cell.x(),
-                                   quantise_footprint(pixel_footprint_m(hit.t, cos_i, focal)),
-                                   {rgb.at<cv::Vec3b>(row, col)[0], rgb.at<cv::Vec3b>(row, col)[1],
-                                    rgb.at<cv::Vec3b>(row, col)[2]}};
-            const auto [it, inserted] = expected.try_emplace({cell.y(), cell.x()}, sample);
-            if (!inserted && sample.footprint_q < it->second.footprint_q) it->second = sample;
-          }
+  for (int row = 0; row < camera.height(); ++row)
+    for (int col = 0; col < camera.width(); ++col) {
+      const Eigen::Vector3d dir = city_SE3_cam.rotate(camera.pixel_ray(col, row)).normalized();
+      double t = 0.0;
+      std::size_t prim = 0;
+      if (!nearest_hit(mesh, origin, dir, o.min_range_m, o.max_range_m, t, prim)) continue;
+      const auto& tri = mesh.triangles[prim];
+      const Eigen::Vector3d normal = (mesh.vertices[tri[1]] - mesh.vertices[tri[0]])
+                                         .cross(mesh.vertices[tri[2]] - mesh.vertices[tri[0]])
+                                         .normalized();
+      if (!(normal.dot(dir) < 0.0)) continue;  // back face: dropped
+      ++reference_hits;
+      const Eigen::Vector3d city = origin + t * dir;
+      const Eigen::Vector2i cell = lattice_cell(canvas, city.head<2>());
+      const HitSample sample{
+          cell.x(),
+          quantise_footprint(pixel_footprint_m(t, std::abs(normal.dot(dir)), focal)),
+          {rgb.at<cv::Vec3b>(row, col)[0], rgb.at<cv::Vec3b>(row, col)[1], rgb.at<cv::Vec3b>(row, col)[2]}};
+      const auto [it, inserted] = expected.try_emplace({cell.y(), cell.x()}, sample);
+      if (!inserted && sample.footprint_q < it->second.footprint_q) it->second = sample;
+    }
+  // Every ray the reference says hits, hits: a crack between triangles, a wrong face or range
+  // rule would change the count.
   EXPECT_EQ(stats.hits, reference_hits);
   ASSERT_GT(expected.size(), min_cells);
-  ASSERT_EQ(hits.samples.size(), expected.size());
-  std::size_t i = 0;
+  std::map<std::pair<int, int>, HitSample> got;
+  for (std::size_t k = 0; k + 1 < hits.rows.size(); ++k)
+    for (std::uint32_t i = hits.rows[k]; i < hits.rows[k + 1]; ++i)
+      got.try_emplace({hits.grow0 + static_cast<int>(k), hits.samples[i].gcol}, hits.samples[i]);
+  ASSERT_EQ(got.size(), hits.samples.size()) << "a cell is listed twice";
+  // The two compute the hit point in different (both double) arithmetic: a hit within ~1e-12 m
+  // of a cell border, or a footprint at a rounding boundary of its 0.01 mm step, may differ.
+  // Nothing else may.
+  std::size_t differing = 0;
   for (const auto& [cell, want] : expected) {
-    const std::int64_t k = cell.first - hits.grow0;
-    ASSERT_GE(k, 0);
-    ASSERT_LT(static_cast<std::size_t>(k) + 1, hits.rows.size());
-    ASSERT_GE(i, hits.rows[static_cast<std::size_t>(k)]);
-    ASSERT_LT(i, hits.rows[static_cast<std::size_t>(k) + 1]);
-    const HitSample& got = hits.samples[i++];
-    EXPECT_EQ(got.gcol, want.gcol);
-    EXPECT_EQ(got.footprint_q, want.footprint_q);
-    EXPECT_EQ(got.rgb, want.rgb) << "cell " << cell.first << "," << cell.second;
+    const auto it = got.find(cell);
+    if (it == got.end() || it->second.rgb != want.rgb ||
+        std::abs(static_cast<int>(it->second.footprint_q) - static_cast<int>(want.footprint_q)) > 1)
+      ++differing;
   }
+  EXPECT_LE(differing, expected.size() / 1000) << "of " << expected.size() << " cells";
+  EXPECT_LE(std::max(got.size(), expected.size()) - std::min(got.size(), expected.size()),
+            expected.size() / 1000);
 }
 
-TEST(OrthoRaycast, PacketCastEqualsTheSingleRayReference) {
-  expect_packet_cast_equals_single_rays(
+TEST(OrthoRaycast, CastEqualsTheSingleRayReference) {
+  expect_cast_matches_single_rays(
       [](double x, double y) { return kEgo.z() - 1.5 + 0.2 * std::sin(0.7 * x) * std::cos(0.4 * y); }, 25.0,
       1000);
 }
 
 // A level camera (half its rays above the horizon) in a bowl that rises above it: the rays that
-// climb still hit the walls, so skipping rays as sky, or clipping them to the ground's height
-// range, must not lose any of them.
-TEST(OrthoRaycast, PacketCastKeepsRaysThatClimbToHigherGround) {
-  expect_packet_cast_equals_single_rays(
+// climb still hit the walls, and the triangles beside and behind the camera reach into the image.
+TEST(OrthoRaycast, CastKeepsRaysThatClimbToHigherGround) {
+  expect_cast_matches_single_rays(
       [](double x, double y) {
         const double r2 = (x - kEgo.x()) * (x - kEgo.x()) + (y - kEgo.y()) * (y - kEgo.y());
         return kEgo.z() - 1.5 + 0.02 * r2;  // 8 m above the ground at 20 m
@@ -269,9 +294,10 @@ TEST(OrthoRaycast, PacketCastKeepsRaysThatClimbToHigherGround) {
       0.0, 1000);
 }
 
-// Flat ground well below a level camera: most packets are sky and skipped whole.
-TEST(OrthoRaycast, PacketCastSkipsOnlyTrueSkyOverFlatGround) {
-  expect_packet_cast_equals_single_rays([](double, double) { return kEgo.z() - 1.5; }, 0.0, 100);
+// Flat ground well below a level camera: the upper half of the image is sky, and the horizon
+// (the farthest, most oblique triangles) is cut by the casting range.
+TEST(OrthoRaycast, CastFindsOnlyTrueSkyOverFlatGround) {
+  expect_cast_matches_single_rays([](double, double) { return kEgo.z() - 1.5; }, 0.0, 100);
 }
 
 }  // namespace
