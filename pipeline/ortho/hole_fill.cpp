@@ -29,13 +29,24 @@ std::vector<PendingPixel> hole_pixels(const cv::Mat& valid, int max_px) {
   // it (the sparse far rows at the crop's corners) is closed like any other, and the erosion does
   // not eat k pixels in from the edge. Nothing beyond the canvas is ever written.
   cv::morphologyEx(observed, closed, cv::MORPH_CLOSE, kernel);
+  // Rows in parallel, in blocks whose lists are joined in order (row-major as a whole).
+  constexpr int kBlockRows = 64;
+  std::vector<std::vector<PendingPixel>> blocks(
+      static_cast<std::size_t>((valid.rows + kBlockRows - 1) / kBlockRows));
+  oneapi::tbb::parallel_for(std::size_t{0}, blocks.size(), [&](std::size_t b) {
+    const int r0 = static_cast<int>(b) * kBlockRows;
+    for (int r = r0; r < std::min(valid.rows, r0 + kBlockRows); ++r) {
+      const auto* c = closed.ptr<std::uint8_t>(r);
+      const auto* o = observed.ptr<std::uint8_t>(r);
+      for (int col = 0; col < valid.cols; ++col)
+        if (c[col] != 0 && o[col] == 0) blocks[b].push_back({r, col});
+    }
+  });
+  std::size_t total = 0;
+  for (const auto& block : blocks) total += block.size();
   std::vector<PendingPixel> pending;
-  for (int r = 0; r < valid.rows; ++r) {
-    const auto* c = closed.ptr<std::uint8_t>(r);
-    const auto* o = observed.ptr<std::uint8_t>(r);
-    for (int col = 0; col < valid.cols; ++col)
-      if (c[col] != 0 && o[col] == 0) pending.push_back({r, col});
-  }
+  pending.reserve(total);
+  for (const auto& block : blocks) pending.insert(pending.end(), block.begin(), block.end());
   return pending;
 }
 
@@ -162,17 +173,24 @@ std::size_t fill_holes(cv::Mat& rgb, cv::Mat& valid, int max_px) {
                                 for (std::size_t i = range.begin(); i != range.end(); ++i)
                                   result[i] = mean_of_known_neighbours(pending[i]);
                               });
-    // Apply serially in a second step, so each pass reads only the previous pass's pixels.
+    // Applied in a second step, so each pass reads only the previous pass's pixels (the pixels
+    // are distinct, so the writes can go in parallel); the unresolved ones stay, in order.
+    oneapi::tbb::parallel_for(oneapi::tbb::blocked_range<std::size_t>(0, pending.size(), 4096),
+                              [&](const oneapi::tbb::blocked_range<std::size_t>& range) {
+                                for (std::size_t i = range.begin(); i != range.end(); ++i) {
+                                  if (result[i][3] == 0) continue;
+                                  const PendingPixel p = pending[i];
+                                  rgb.ptr<cv::Vec3b>(p.row)[p.col] =
+                                      cv::Vec3b(result[i][0], result[i][1], result[i][2]);
+                                  valid.ptr<std::uint8_t>(p.row)[p.col] = kValidFilled;
+                                }
+                              });
     std::vector<PendingPixel> still;
     for (std::size_t i = 0; i < pending.size(); ++i) {
-      const PendingPixel p = pending[i];
-      if (result[i][3] == 0) {
-        still.push_back(p);
-        continue;
-      }
-      rgb.at<cv::Vec3b>(p.row, p.col) = cv::Vec3b(result[i][0], result[i][1], result[i][2]);
-      valid.at<std::uint8_t>(p.row, p.col) = kValidFilled;
-      ++filled;
+      if (result[i][3] == 0)
+        still.push_back(pending[i]);
+      else
+        ++filled;
     }
     pending.swap(still);
     result.assign(pending.size(), {0, 0, 0, 0});

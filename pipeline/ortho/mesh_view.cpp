@@ -1,6 +1,8 @@
 #include "ortho/mesh_view.h"
 
 #include <Eigen/Geometry>
+#include <oneapi/tbb/blocked_range.h>
+#include <oneapi/tbb/parallel_for.h>
 
 #include <algorithm>
 #include <cmath>
@@ -56,13 +58,28 @@ MeshView::MeshView(const TriangleMesh& city_mesh, const PinholeCamera& camera, c
   const Eigen::Matrix3d cam_R_city = city_SE3_camera.rotation().transpose();
   const Eigen::Vector3d centre = city_SE3_camera.translation();
   std::vector<Eigen::Vector3d> cam(city_mesh.vertices.size());
-  for (std::size_t i = 0; i < cam.size(); ++i) cam[i] = cam_R_city * (city_mesh.vertices[i] - centre);
-  for (std::size_t prim = 0; prim < city_mesh.triangles.size(); ++prim)
-    add_triangle(static_cast<std::uint32_t>(prim), city_mesh.triangles[prim], cam, camera);
+  oneapi::tbb::parallel_for(oneapi::tbb::blocked_range<std::size_t>(0, cam.size(), 4096),
+                            [&](const oneapi::tbb::blocked_range<std::size_t>& range) {
+                              for (std::size_t i = range.begin(); i != range.end(); ++i)
+                                cam[i] = cam_R_city * (city_mesh.vertices[i] - centre);
+                            });
+  // Chunks of triangles in parallel, joined in mesh order.
+  constexpr std::size_t kChunk = 2048;
+  const std::size_t n = city_mesh.triangles.size();
+  std::vector<std::vector<ViewTriangle>> chunks((n + kChunk - 1) / kChunk);
+  oneapi::tbb::parallel_for(std::size_t{0}, chunks.size(), [&](std::size_t c) {
+    for (std::size_t prim = c * kChunk; prim < std::min(n, (c + 1) * kChunk); ++prim)
+      add_triangle(static_cast<std::uint32_t>(prim), city_mesh.triangles[prim], cam, camera, chunks[c]);
+  });
+  std::size_t kept = 0;
+  for (const auto& chunk : chunks) kept += chunk.size();
+  triangles_.reserve(kept);
+  for (const auto& chunk : chunks) triangles_.insert(triangles_.end(), chunk.begin(), chunk.end());
 }
 
 void MeshView::add_triangle(std::uint32_t prim, const std::array<std::uint32_t, 3>& index,
-                            const std::vector<Eigen::Vector3d>& cam, const PinholeCamera& camera) {
+                            const std::vector<Eigen::Vector3d>& cam, const PinholeCamera& camera,
+                            std::vector<ViewTriangle>& out) const {
   const std::array<Eigen::Vector3d, 3> p{cam[index[0]], cam[index[1]], cam[index[2]]};
   if (p[0].z() < near_z_ && p[1].z() < near_z_ && p[2].z() < near_z_) return;  // behind the camera
   // Every point of a triangle is within its longest edge of each vertex.
@@ -100,7 +117,7 @@ void MeshView::add_triangle(std::uint32_t prim, const std::array<std::uint32_t, 
     const Eigen::Vector3d e = i < j ? cam[i].cross(cam[j]) : cam[j].cross(cam[i]);
     tri.edge[k] = (i < j ? inside_sign : -inside_sign) * e;
   }
-  triangles_.push_back(tri);
+  out.push_back(tri);
 }
 
 void MeshView::scan_row(const ViewTriangle& tri, std::int32_t index, int row, PixelSurface* out_row) const {

@@ -71,7 +71,8 @@ class MeshView {
 
  private:
   void add_triangle(std::uint32_t prim, const std::array<std::uint32_t, 3>& index,
-                    const std::vector<Eigen::Vector3d>& cam, const PinholeCamera& camera);
+                    const std::vector<Eigen::Vector3d>& cam, const PinholeCamera& camera,
+                    std::vector<ViewTriangle>& out) const;
   void scan_row(const ViewTriangle& tri, std::int32_t index, int row, PixelSurface* out_row) const;
 
   int width_ = 0, height_ = 0;

@@ -174,18 +174,48 @@ void cast_rows(const CastSetup& s, int row0, int row1, CastScratch& scratch, Til
   add_stats(out.stats, counts);
 }
 
-/// The best hit of each cell among by_row[begin, end) (one lattice row), appended to `row` in
-/// column order. `best` is all null on entry and on return.
-void reduce_row(const std::vector<const RawHit*>& by_row, std::uint32_t begin, std::uint32_t end,
-                std::int32_t cmin, std::vector<const RawHit*>& best, std::vector<HitSample>& row) {
-  if (begin == end) return;
+/// One band's hits bucketed by lattice row (a stable counting sort over the band's own rows).
+struct BandRows {
+  std::int32_t grow0 = 0, grow1 = -1;  // the band's lattice rows, inclusive
+  std::vector<std::uint32_t> start;    // per row of [grow0, grow1], into `hits`; one more at the end
+  std::vector<const RawHit*> hits;
+};
+
+BandRows bucket_by_row(const std::vector<RawHit>& hits) {
+  BandRows out;
+  if (hits.empty()) return out;
   std::int32_t lo = std::numeric_limits<std::int32_t>::max(), hi = std::numeric_limits<std::int32_t>::min();
-  for (std::uint32_t i = begin; i < end; ++i) {
-    const RawHit* h = by_row[i];
-    const RawHit*& slot = best[static_cast<std::size_t>(h->gcol - cmin)];
-    if (slot == nullptr || h->footprint_q < slot->footprint_q) slot = h;
-    lo = std::min(lo, h->gcol);
-    hi = std::max(hi, h->gcol);
+  for (const RawHit& h : hits) {
+    lo = std::min(lo, h.grow);
+    hi = std::max(hi, h.grow);
+  }
+  out.grow0 = lo;
+  out.grow1 = hi;
+  out.start.assign(static_cast<std::size_t>(hi - lo) + 2, 0);
+  for (const RawHit& h : hits) ++out.start[static_cast<std::size_t>(h.grow - lo) + 1];
+  for (std::size_t r = 1; r < out.start.size(); ++r) out.start[r] += out.start[r - 1];
+  out.hits.resize(hits.size());
+  std::vector<std::uint32_t> fill(out.start.begin(), out.start.end() - 1);
+  for (const RawHit& h : hits) out.hits[fill[static_cast<std::size_t>(h.grow - lo)]++] = &h;
+  return out;
+}
+
+/// The best hit of each cell of lattice row `grow` among the bands' hits, in band order then in
+/// each band's order (the first wins a tie), appended to `row` in column order. `best` (indexed
+/// by gcol - cmin) is all null on entry and on return.
+void reduce_row(const std::vector<BandRows>& bands, std::int32_t grow, std::int32_t cmin,
+                std::vector<const RawHit*>& best, std::vector<HitSample>& row) {
+  std::int32_t lo = std::numeric_limits<std::int32_t>::max(), hi = std::numeric_limits<std::int32_t>::min();
+  for (const BandRows& band : bands) {
+    if (grow < band.grow0 || grow > band.grow1) continue;
+    const auto k = static_cast<std::size_t>(grow - band.grow0);
+    for (std::uint32_t i = band.start[k]; i < band.start[k + 1]; ++i) {
+      const RawHit* h = band.hits[i];
+      const RawHit*& slot = best[static_cast<std::size_t>(h->gcol - cmin)];
+      if (slot == nullptr || h->footprint_q < slot->footprint_q) slot = h;
+      lo = std::min(lo, h->gcol);
+      hi = std::max(hi, h->gcol);
+    }
   }
   for (std::int32_t c = lo; c <= hi; ++c) {
     const RawHit*& slot = best[static_cast<std::size_t>(c - cmin)];
@@ -195,41 +225,34 @@ void reduce_row(const std::vector<const RawHit*>& by_row, std::uint32_t begin, s
   }
 }
 
-/// One sample per cell (the smallest footprint; on a tie the first in tile/pixel order), sorted
-/// by (grow, gcol). Hits are bucketed by lattice row (stable counting sort), then each row is
-/// reduced on its own, rows in parallel, into a per-row slice of the output.
+/// One sample per cell (the smallest footprint; on a tie the first in row-major pixel order),
+/// sorted by (grow, gcol). Every step runs in parallel: each band's hits are bucketed by lattice
+/// row on their own, then each lattice row is reduced over the bands (in band order, so the
+/// order of the hits is the image's), then the rows are copied into place.
 void deduplicate(const std::vector<TileResult>& tiles, ImageHits& out) {
+  std::vector<BandRows> bands(tiles.size());
+  oneapi::tbb::parallel_for(std::size_t{0}, tiles.size(),
+                            [&](std::size_t b) { bands[b] = bucket_by_row(tiles[b].hits); });
   std::int32_t rmin = std::numeric_limits<std::int32_t>::max(),
                rmax = std::numeric_limits<std::int32_t>::min();
   std::int32_t cmin = rmin, cmax = rmax;
-  std::size_t total = 0;
-  for (const TileResult& t : tiles)
-    for (const RawHit& h : t.hits) {
-      rmin = std::min(rmin, h.grow);
-      rmax = std::max(rmax, h.grow);
+  for (std::size_t b = 0; b < tiles.size(); ++b) {
+    if (tiles[b].hits.empty()) continue;
+    rmin = std::min(rmin, bands[b].grow0);
+    rmax = std::max(rmax, bands[b].grow1);
+    for (const RawHit& h : tiles[b].hits) {
       cmin = std::min(cmin, h.gcol);
       cmax = std::max(cmax, h.gcol);
-      ++total;
     }
-  if (total == 0) {
+  }
+  if (rmin > rmax) {
     out.rows = {0};
     return;
   }
   const auto height = static_cast<std::size_t>(rmax - rmin) + 1;
   const auto width = static_cast<std::size_t>(cmax - cmin) + 1;
-  std::vector<std::uint32_t> start(height + 1, 0);
-  for (const TileResult& t : tiles)
-    for (const RawHit& h : t.hits) ++start[static_cast<std::size_t>(h.grow - rmin) + 1];
-  for (std::size_t r = 0; r < height; ++r) start[r + 1] += start[r];
-  std::vector<const RawHit*> by_row(total);
-  {
-    std::vector<std::uint32_t> fill(start.begin(), start.end() - 1);
-    for (const TileResult& t : tiles)
-      for (const RawHit& h : t.hits) by_row[fill[static_cast<std::size_t>(h.grow - rmin)]++] = &h;
-  }
-  // Per row: the best hit of each cell, then the cells in column order. The per-cell scratch
-  // is one array per worker thread, reset cell by cell as the row is emitted (allocating and
-  // zeroing it per row cost more than the reduction itself).
+  // The per-cell scratch is one array per worker thread, reset cell by cell as a row is emitted
+  // (allocating and zeroing it per row cost more than the reduction itself).
   std::vector<std::vector<HitSample>> rows(height);
   oneapi::tbb::enumerable_thread_specific<std::vector<const RawHit*>> scratch(
       [width] { return std::vector<const RawHit*>(width, nullptr); });
@@ -237,18 +260,16 @@ void deduplicate(const std::vector<TileResult>& tiles, ImageHits& out) {
                             [&](const oneapi::tbb::blocked_range<std::size_t>& range) {
                               std::vector<const RawHit*>& best = scratch.local();
                               for (std::size_t r = range.begin(); r != range.end(); ++r)
-                                reduce_row(by_row, start[r], start[r + 1], cmin, best, rows[r]);
+                                reduce_row(bands, rmin + static_cast<std::int32_t>(r), cmin, best, rows[r]);
                             });
   out.grow0 = rmin;
   out.rows.assign(height + 1, 0);
-  std::size_t cells = 0;
-  for (const auto& row : rows) cells += row.size();
-  out.samples.reserve(cells);
-  for (std::size_t r = 0; r < height; ++r) {
-    out.rows[r] = static_cast<std::uint32_t>(out.samples.size());
-    out.samples.insert(out.samples.end(), rows[r].begin(), rows[r].end());
-  }
-  out.rows[height] = static_cast<std::uint32_t>(out.samples.size());
+  for (std::size_t r = 0; r < height; ++r)
+    out.rows[r + 1] = out.rows[r] + static_cast<std::uint32_t>(rows[r].size());
+  out.samples.resize(out.rows[height]);
+  oneapi::tbb::parallel_for(std::size_t{0}, height, [&](std::size_t r) {
+    std::copy(rows[r].begin(), rows[r].end(), out.samples.begin() + out.rows[r]);
+  });
 }
 
 }  // namespace
@@ -388,12 +409,27 @@ ImageHits cast_image(const TriangleMesh& city_mesh, const CameraImage& image, co
   return out;
 }
 
+namespace {
+
+const TriangleMesh& checked(const TriangleMesh& mesh) {
+  TBV_CHECK(!mesh.empty(), "ground mesh", "the mesh has no triangles");
+  TBV_CHECK(has_valid_indices(mesh), "ground mesh", "a triangle names a vertex that does not exist");
+  for (std::size_t i = 0; i < mesh.vertices.size(); ++i)
+    TBV_CHECK(mesh.vertices[i].allFinite(), "ground mesh", "vertex {} is not finite", i);
+  return mesh;
+}
+
+}  // namespace
+
 OrthoImageRenderer::OrthoImageRenderer(const TriangleMesh& city_mesh, const OrthoOptions& options,
                                        const BevCanvasSpec& spec, const GroundRaster* raster)
-    : options_(options), spec_(snapped(spec)), raster_(raster), mesh_(city_mesh), scene_(mesh_) {
-  if (options_.mode == OrthoMode::inverse)
-    inverse_ = std::make_unique<InverseProjector>(mesh_, scene_, options_,
+    : options_(options), spec_(snapped(spec)), raster_(raster), mesh_(checked(city_mesh)) {
+  // Only the inverse mode traces rays (its occlusion test); the raycast mode rasterises.
+  if (options_.mode == OrthoMode::inverse) {
+    scene_ = std::make_unique<EmbreeScene>(mesh_);
+    inverse_ = std::make_unique<InverseProjector>(mesh_, *scene_, options_,
                                                   options_.ground_filter ? raster_ : nullptr);
+  }
 }
 
 OrthoImageRenderer::~OrthoImageRenderer() = default;

@@ -214,7 +214,6 @@ class OrthoImageRenderer {
   std::size_t buffered_bytes() const;
   const CastStats& cast_stats() const { return cast_stats_; }
   PhaseTimes& times() { return times_; }
-  const EmbreeScene& scene() const { return scene_; }
   const OrthoOptions& options() const { return options_; }
 
  private:
@@ -223,8 +222,8 @@ class OrthoImageRenderer {
   OrthoOptions options_;
   BevCanvasSpec spec_;
   const GroundRaster* raster_;
-  TriangleMesh mesh_;  // before scene_ and inverse_, which refer to it
-  EmbreeScene scene_;
+  TriangleMesh mesh_;                   // before scene_ and inverse_, which refer to it
+  std::unique_ptr<EmbreeScene> scene_;  // inverse mode only
   std::unique_ptr<class InverseProjector> inverse_;
   std::map<int, RingBuffer<ImageHits>> hits_;
   std::map<int, RingBuffer<std::shared_ptr<const CameraImage>>> images_;
