@@ -10,7 +10,8 @@
 #    CPU seconds (user + sys), wall seconds and peak RSS, medians.
 #    The same for a procedural log twice as long (seed 23, 16 s), to show that the cost per frame
 #    and the peak RSS do not grow with the log.
-# 3. Runs the whole `make corpus` with -j2 and 2 threads per stage, REPEAT times, each from scratch.
+# 3. Runs the whole `make corpus` with -j2 and 2 threads per stage, and with -j1 and one thread,
+#    REPEAT times each, alternating, each from scratch.
 # 4. Measures the floors on the same logs and outputs (tbv-bench-floors: JPEG decode, the depth
 #    buffer of the ground mesh rasterised into each cast image, encode of the outputs; and Embree
 #    packet casting of the same rays for comparison) and reads the shard bytes per frame.
@@ -102,13 +103,19 @@ stages_alone "$logs/ids.txt" "$one"
 stages_alone "$double/ids.txt" "$two"
 read -r double_name double_id < "$double/ids.txt"
 
-# ---- 3. the whole make corpus, -j2, 2 threads per stage -------------------------------------
+# ---- 3. the whole make corpus: -j2 with 2 threads per stage, and the same job on one thread --
+# Runs alternate between the two, so that a drift of the machine's speed hits both alike.
 for ((i = 0; i < repeat; ++i)); do
   echo "== make corpus -j2 TBV_THREADS=2, run $((i + 1)) of $repeat"
   rm -rf "$bench/out-corpus"
   timed "$times/corpus" make --no-print-directory corpus SKIP_BUILD=1 BUILD="${BUILD:-build}" LOGS="$logs" \
     OUT="$bench/out-corpus" CONFIG="$config" TBV_THREADS=2 -j2
+  echo "== make corpus -j1 TBV_THREADS=1, run $((i + 1)) of $repeat"
+  rm -rf "$bench/out-corpus-1thread"
+  timed "$times/corpus-1thread" make --no-print-directory corpus SKIP_BUILD=1 BUILD="${BUILD:-build}" \
+    LOGS="$logs" OUT="$bench/out-corpus-1thread" CONFIG="$config" TBV_THREADS=1 -j1
 done
+rm -rf "$bench/out-corpus-1thread"
 
 # ---- 4. floors and bytes --------------------------------------------------------------------
 echo "== floors (decode, mesh rasterisation, Embree casting, encode of the outputs), 1 thread"

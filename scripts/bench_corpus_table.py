@@ -103,12 +103,16 @@ def main():
     total_frames = sum(r["frames"] for r in results["logs"])
     cpu, wall, rss = medians(times / "corpus")
     one_thread_wall = sum(medians(times / f"{name}.{s}")[1] for name, _ in logs for s in stages)
+    cpu1, wall1, _ = medians(times / "corpus-1thread")
     results["corpus"] = {"frames": total_frames, "cpu_s_per_frame": cpu / total_frames,
                          "wall_s_per_frame": wall / total_frames, "peak_rss_mb": rss,
+                         "one_thread_wall_s_per_frame": wall1 / total_frames,
+                         "wall_vs_one_thread_corpus": wall / wall1,
                          "wall_vs_one_thread": wall / one_thread_wall}
     print(f"\nmake corpus -j2, 2 threads per stage, {total_frames} frames: {cpu / total_frames:.3f} CPU-s/frame, "
-          f"{wall / total_frames:.3f} wall-s/frame ({wall / one_thread_wall:.2f} x the one-thread stages' wall), "
-          f"peak RSS {rss:.0f} MB")
+          f"{wall / total_frames:.3f} wall-s/frame, peak RSS {rss:.0f} MB; "
+          f"{wall / wall1:.2f} x the same make corpus on one thread (-j1, {wall1 / total_frames:.3f} wall-s/frame, "
+          f"{cpu1 / total_frames:.3f} CPU-s/frame), {wall / one_thread_wall:.2f} x the sum of the one-thread stages' wall")
 
     bev = statistics.mean(r["bev_all_in_cpu_s_per_frame"] for r in results["logs"])
     ego = statistics.mean(r["stages"].get("egoview", {}).get("cpu_s_per_frame", 0.0) for r in results["logs"])

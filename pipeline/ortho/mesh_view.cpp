@@ -56,7 +56,7 @@ MeshView::MeshView(const TriangleMesh& city_mesh, const PinholeCamera& camera, c
   near_z_ = 0.5 * tnear / longest;
 
   const Eigen::Matrix3d cam_R_city = city_SE3_camera.rotation().transpose();
-  const Eigen::Vector3d centre = city_SE3_camera.translation();
+  const Eigen::Vector3d& centre = city_SE3_camera.translation();
   std::vector<Eigen::Vector3d> cam(city_mesh.vertices.size());
   oneapi::tbb::parallel_for(oneapi::tbb::blocked_range<std::size_t>(0, cam.size(), 4096),
                             [&](const oneapi::tbb::blocked_range<std::size_t>& range) {
