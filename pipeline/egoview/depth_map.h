@@ -62,10 +62,19 @@ struct OcclusionTest {
   bool draw_without_depth = false;
 
   bool visible(double z, double range, double d_max, int col, int row) const {
+    return visible_with(
+        z, [range] { return range; }, d_max, col, row);
+  }
+  /// The same test with the range computed only when it matters: with slack_m >= 0 (the option's
+  /// floor) the slack is never negative, so z <= D already decides, exactly, without the square
+  /// root and the division that the range and the slack cost. The renderer's pixel loop uses it.
+  template <typename RangeFn>
+  bool visible_with(double z, RangeFn range, double d_max, int col, int row) const {
     if (depth == nullptr) return true;
     const float d = depth->at(col, row);
     if (!std::isfinite(d)) return draw_without_depth;
-    const double slack = slack_m * range / std::max(d_max, slack_min_range_m);
+    if (slack_m >= 0.0 && z <= static_cast<double>(d)) return true;
+    const double slack = slack_m * range() / std::max(d_max, slack_min_range_m);
     return z <= static_cast<double>(d) + slack;
   }
 };

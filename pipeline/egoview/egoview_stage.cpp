@@ -16,6 +16,7 @@
 #include "egoview/change_gate.h"
 #include "formats/camera_image.h"
 #include "formats/image_io.h"
+#include "formats/png_writer.h"
 #include "labels/annotations.h"
 #include "labels/frame_labels.h"
 #include "log/calibration.h"
@@ -252,6 +253,9 @@ class FrameRenderer {
                            const ShardImage& image, std::int64_t ts, const Eigen::Vector2d& ego,
                            FrameResult& r) const {
     json changes = json::object();
+    // A negative differs from the positive in the rows its change reaches: its PNG re-deflates
+    // only those row bands (made on the first negative; write_png's options).
+    std::optional<png::BandedEncoder> encoder;
     for (const Perturbation& p :
          perturb_frame(base, in_.perturb_options, context_.log_id, ts, in_.perturb_hash)) {
       const std::string stem = fmt::format("{}.{}", ts, to_string(p.type));
@@ -269,7 +273,8 @@ class FrameRenderer {
           const cv::Mat negative = renderer_.render_variant(positive, p.map, scene);
           r.render_ms += ms_since(start);
           ++r.maps;
-          image::write_png(context_.staging_dir / (stem + ".ego_map.png"), negative);
+          if (!encoder) encoder.emplace(positive.image, png::EncodeOptions{});
+          write_file_atomic(context_.staging_dir / (stem + ".ego_map.png"), encoder->encode(negative));
         } else {
           summary.ok = false;
           summary.reason = kNotVisible;

@@ -193,9 +193,11 @@ long EgoCanvas::fill_projected(const std::array<Eigen::Vector3d, 3>& uvz, double
       if (!(w > 0.0)) continue;
       if (test_depth) {
         const double z = 1.0 / w;
-        const double x = ray_x_[static_cast<std::size_t>(c)];
-        const double range = z * std::sqrt(x * x + y_term);
-        if (!occlusion_.visible(z, range, d_max, c, r)) continue;
+        const auto range = [&] {
+          const double x = ray_x_[static_cast<std::size_t>(c)];
+          return z * std::sqrt(x * x + y_term);
+        };
+        if (!occlusion_.visible_with(z, range, d_max, c, r)) continue;
       }
       row[c] = cv::Vec3b(colour.r, colour.g, colour.b);
       ++painted;

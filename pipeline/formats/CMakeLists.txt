@@ -5,7 +5,7 @@ tbv_add_library(formats
 # Image and mesh files need OpenCV, libjpeg-turbo, libdeflate, libspng and Draco: a separate library so
 # the log readers stay light.
 tbv_add_library(imageio
-  SOURCES image_io.cpp camera_image.cpp png_writer.cpp
+  SOURCES image_io.cpp camera_image.cpp png_writer.cpp deflate_segments.cpp
   DEPS tbv_core opencv_core opencv_imgproc PkgConfig::TURBOJPEG PkgConfig::LIBDEFLATE PkgConfig::SPNG)
 
 # Draco (.drc) triangle-mesh files: separate so that only the ground-mesh users link Draco.

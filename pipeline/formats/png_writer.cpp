@@ -6,8 +6,12 @@
 #include <cstdlib>
 #include <cstring>
 #include <memory>
+#include <optional>
+#include <string_view>
+#include <utility>
 
 #include "core/error.h"
+#include "formats/deflate_segments.h"
 
 namespace tbv::png {
 namespace {
@@ -128,25 +132,127 @@ std::size_t signed_magnitude(const std::uint8_t* bytes, std::size_t n) {
   return sum;
 }
 
-// The filtered image data (filter byte + row bytes per row) of `rows` rows of `n` bytes each,
-// read through `row_bytes(r)`.
-template <typename RowBytes>
-std::vector<std::uint8_t> filtered_scanlines(int rows, std::size_t n, std::size_t bpp, Filter filter,
-                                             RowBytes row_bytes) {
-  std::vector<std::uint8_t> out(static_cast<std::size_t>(rows) * (n + 1));
+// ---- PNG rows ----------------------------------------------------------------------------------
+
+struct Header {
+  int width = 0;
+  int height = 0;
+  int bit_depth = 8;
+  std::uint8_t colour_type = kColourGray;
+};
+
+/// An image as PNG rows before filtering, in the layout chosen for it: the header, the palette
+/// (palette layouts) and one row of PNG bytes per image row (`bytes`, CV_8UC1).
+struct ScanRows {
+  Header header;
+  std::size_t bpp = 1;  // bytes per pixel for the filters (at least 1)
+  Filter filter = Filter::None;
+  std::vector<std::uint32_t> palette;  // 0xRRGGBB per entry; empty unless a palette layout
+  cv::Mat bytes;
+
+  int rows() const { return bytes.rows; }
+  std::size_t row_size() const { return static_cast<std::size_t>(bytes.cols); }
+  const std::uint8_t* row(int r) const { return bytes.ptr<std::uint8_t>(r); }
+};
+
+int index_bit_depth(std::size_t colours) {
+  if (colours <= 2) return 1;
+  if (colours <= 4) return 2;
+  if (colours <= 16) return 4;
+  return 8;
+}
+
+/// The palette layout of an image indexed into `table` (which may already hold colours: they
+/// keep their indices); nullopt when the image's colours do not fit the layout's limit (256
+/// for RGB; 16 for gray, as an 8-bit palette is no smaller than 8-bit gray).
+std::optional<ScanRows> palette_rows(const cv::Mat& image, ColourTable& table, Filter filter) {
+  cv::Mat indices(image.rows, image.cols, CV_8UC1);
+  const bool fits =
+      image.channels() == 1 ? index_pixels<1>(image, table, indices) : index_pixels<3>(image, table, indices);
+  const std::size_t max_colours = image.channels() == 1 ? 16 : 256;
+  if (!fits || table.colours().size() > max_colours) return std::nullopt;
+  ScanRows out;
+  out.header = {image.cols, image.rows, index_bit_depth(table.colours().size()), kColourPalette};
+  out.filter = filter;
+  for (const std::uint32_t key : table.colours())
+    out.palette.push_back(image.channels() == 1 ? key * 0x010101u : key);
+  if (out.header.bit_depth == 8) {
+    out.bytes = indices;
+    return out;
+  }
+  // Sub-byte indices are packed leftmost pixel in the high bits (PNG byte order).
+  const int depth = out.header.bit_depth, per_byte = 8 / depth;
+  out.bytes = cv::Mat::zeros(image.rows, (image.cols + per_byte - 1) / per_byte, CV_8UC1);
+  for (int r = 0; r < image.rows; ++r) {
+    const std::uint8_t* src = indices.ptr<std::uint8_t>(r);
+    std::uint8_t* dst = out.bytes.ptr<std::uint8_t>(r);
+    for (int col = 0; col < image.cols; ++col)
+      dst[col / per_byte] |= static_cast<std::uint8_t>(src[col] << (8 - depth * (col % per_byte + 1)));
+  }
+  return out;
+}
+
+/// The gray / RGB / RGBA layout: the image's own bytes when 8-bit, big-endian samples when 16.
+ScanRows direct_rows(const cv::Mat& image, Filter filter) {
+  const int channels = image.channels();
+  const bool wide = image.depth() == CV_16U;
+  ScanRows out;
+  out.header = {image.cols, image.rows, wide ? 16 : 8,
+                channels == 1   ? kColourGray
+                : channels == 3 ? kColourRgb
+                                : kColourRgba};
+  out.bpp = static_cast<std::size_t>(channels) * (wide ? 2 : 1);
+  out.filter = filter;
+  if (!wide) {
+    out.bytes = image.reshape(1);  // the same data, one byte per column
+    return out;
+  }
+  out.bytes.create(image.rows, image.cols * channels * 2, CV_8UC1);
+  for (int r = 0; r < image.rows; ++r) {
+    const std::uint16_t* src = image.ptr<std::uint16_t>(r);
+    std::uint8_t* dst = out.bytes.ptr<std::uint8_t>(r);
+    for (int i = 0; i < image.cols * channels; ++i) {
+      dst[2 * i] = static_cast<std::uint8_t>(src[i] >> 8);
+      dst[2 * i + 1] = static_cast<std::uint8_t>(src[i]);
+    }
+  }
+  return out;
+}
+
+/// The layout encode() uses: a palette when allowed and the colours fit, else direct.
+ScanRows scan_rows(const cv::Mat& image, const EncodeOptions& options, ColourTable* table_out = nullptr) {
+  if (options.palette && palette_candidate(image)) {
+    ColourTable table;
+    if (auto rows = palette_rows(image, table, options.palette_filter)) {
+      if (table_out != nullptr) *table_out = table;
+      return std::move(*rows);
+    }
+  }
+  return direct_rows(image, options.filter);
+}
+
+/// Whether a filter reads the row above (so a row's filtered bytes depend on it too).
+bool reads_previous_row(Filter filter) {
+  return filter != Filter::None && filter != Filter::Sub;
+}
+
+/// The filtered image data (filter byte + row bytes per row) of rows [r0, r1).
+std::vector<std::uint8_t> filtered_scanlines(const ScanRows& rows, int r0, int r1) {
+  const std::size_t n = rows.row_size();
+  std::vector<std::uint8_t> out(static_cast<std::size_t>(r1 - r0) * (n + 1));
   const std::vector<std::uint8_t> zero_row(n, 0);
-  std::vector<std::uint8_t> trial(filter == Filter::Adaptive ? n : 0);
-  const std::uint8_t* prev = zero_row.data();
-  for (int r = 0; r < rows; ++r) {
-    const std::uint8_t* row = row_bytes(r);
-    std::uint8_t* dst = &out[static_cast<std::size_t>(r) * (n + 1)];
-    if (filter != Filter::Adaptive) {
-      dst[0] = static_cast<std::uint8_t>(filter);
-      filter_row(filter, row, prev, n, bpp, dst + 1);
+  std::vector<std::uint8_t> trial(rows.filter == Filter::Adaptive ? n : 0);
+  const std::uint8_t* prev = r0 > 0 ? rows.row(r0 - 1) : zero_row.data();
+  for (int r = r0; r < r1; ++r) {
+    const std::uint8_t* row = rows.row(r);
+    std::uint8_t* dst = &out[static_cast<std::size_t>(r - r0) * (n + 1)];
+    if (rows.filter != Filter::Adaptive) {
+      dst[0] = static_cast<std::uint8_t>(rows.filter);
+      filter_row(rows.filter, row, prev, n, rows.bpp, dst + 1);
     } else {
       std::size_t best = SIZE_MAX;
       for (const Filter f : {Filter::None, Filter::Sub, Filter::Up, Filter::Average, Filter::Paeth}) {
-        filter_row(f, row, prev, n, bpp, trial.data());
+        filter_row(f, row, prev, n, rows.bpp, trial.data());
         const std::size_t cost = signed_magnitude(trial.data(), n);
         if (cost < best) {
           best = cost;
@@ -177,34 +283,10 @@ void put_chunk(std::string& out, const char type[5], const void* data, std::size
   put_u32(out, libdeflate_crc32(0, out.data() + start, out.size() - start));
 }
 
-struct CompressorFree {
-  void operator()(libdeflate_compressor* c) const { libdeflate_free_compressor(c); }
-};
-
-// One compressor per thread and level: allocating one costs more than a small image.
-libdeflate_compressor* compressor(int level) {
-  thread_local std::array<std::unique_ptr<libdeflate_compressor, CompressorFree>, 13> compressors;
-  auto& slot = compressors[static_cast<std::size_t>(level)];
-  if (!slot) slot.reset(libdeflate_alloc_compressor(level));
-  if (!slot) fail("png encode", "libdeflate_alloc_compressor({}) failed", level);
-  return slot.get();
-}
-
-struct Header {
-  int width = 0;
-  int height = 0;
-  int bit_depth = 8;
-  std::uint8_t colour_type = kColourGray;
-};
-
-std::string assemble(const Header& header, const std::vector<std::uint8_t>& scanlines, int level,
-                     const std::vector<std::uint32_t>* palette) {
-  libdeflate_compressor* c = compressor(level);
-  std::string zdata(libdeflate_zlib_compress_bound(c, scanlines.size()), '\0');
-  const std::size_t zsize =
-      libdeflate_zlib_compress(c, scanlines.data(), scanlines.size(), zdata.data(), zdata.size());
-  TBV_CHECK(zsize > 0, "png encode", "libdeflate_zlib_compress failed ({} bytes in)", scanlines.size());
-
+/// The PNG file of `rows`' header and palette with `zlib` (the zlib stream of its filtered
+/// scanlines) as the one IDAT chunk.
+std::string assemble(const ScanRows& rows, std::string_view zlib) {
+  const Header& header = rows.header;
   std::string out("\x89PNG\r\n\x1a\n", 8);
   std::string ihdr;
   put_u32(ihdr, static_cast<std::uint32_t>(header.width));
@@ -213,87 +295,35 @@ std::string assemble(const Header& header, const std::vector<std::uint8_t>& scan
   ihdr += static_cast<char>(header.colour_type);
   ihdr.append(3, '\0');  // deflate, adaptive filtering (per-row filter byte), no interlace
   put_chunk(out, "IHDR", ihdr.data(), ihdr.size());
-  if (palette != nullptr) {
+  if (header.colour_type == kColourPalette) {
     std::string plte;
-    for (const std::uint32_t key : *palette) {
+    for (const std::uint32_t key : rows.palette) {
       plte += static_cast<char>(key >> 16);
       plte += static_cast<char>(key >> 8);
       plte += static_cast<char>(key);
     }
     put_chunk(out, "PLTE", plte.data(), plte.size());
   }
-  put_chunk(out, "IDAT", zdata.data(), zsize);
+  put_chunk(out, "IDAT", zlib.data(), zlib.size());
   put_chunk(out, "IEND", nullptr, 0);
   return out;
 }
 
-int index_bit_depth(std::size_t colours) {
-  if (colours <= 2) return 1;
-  if (colours <= 4) return 2;
-  if (colours <= 16) return 4;
-  return 8;
+std::string zlib_compress(const std::vector<std::uint8_t>& data, int level) {
+  libdeflate_compressor* c = deflate::compressor(level);
+  std::string out(libdeflate_zlib_compress_bound(c, data.size()), '\0');
+  const std::size_t n = libdeflate_zlib_compress(c, data.data(), data.size(), out.data(), out.size());
+  TBV_CHECK(n > 0, "png encode", "libdeflate_zlib_compress failed ({} bytes in)", data.size());
+  out.resize(n);
+  return out;
 }
 
-std::string encode_palette(const Indexed& indexed, const EncodeOptions& options) {
-  const cv::Mat& indices = indexed.indices;
-  Header header{indices.cols, indices.rows, index_bit_depth(indexed.palette.size()), kColourPalette};
-  const int per_byte = 8 / header.bit_depth;
-  const std::size_t n = (static_cast<std::size_t>(indices.cols) + per_byte - 1) / per_byte;
-  std::vector<std::uint8_t> packed(header.bit_depth == 8 ? 0 : n);
-  const auto row_bytes = [&](int r) -> const std::uint8_t* {
-    const std::uint8_t* src = indices.ptr<std::uint8_t>(r);
-    if (header.bit_depth == 8) return src;
-    // Sub-byte indices are packed leftmost pixel in the high bits (PNG byte order).
-    std::fill(packed.begin(), packed.end(), 0);
-    for (int col = 0; col < indices.cols; ++col) {
-      const int shift = 8 - header.bit_depth * (col % per_byte + 1);
-      packed[static_cast<std::size_t>(col / per_byte)] |= static_cast<std::uint8_t>(src[col] << shift);
-    }
-    return packed.data();
-  };
-  // Sub-byte rows are packed into one reused buffer, so the previous row must be copied.
-  std::vector<std::uint8_t> scanlines;
-  if (header.bit_depth == 8) {
-    scanlines = filtered_scanlines(indices.rows, n, 1, options.palette_filter, row_bytes);
-  } else {
-    std::vector<std::uint8_t> all(static_cast<std::size_t>(indices.rows) * n);
-    for (int r = 0; r < indices.rows; ++r)
-      std::memcpy(&all[static_cast<std::size_t>(r) * n], row_bytes(r), n);
-    scanlines = filtered_scanlines(indices.rows, n, 1, options.palette_filter,
-                                   [&](int r) { return &all[static_cast<std::size_t>(r) * n]; });
-  }
-  std::vector<std::uint32_t> palette;
-  palette.reserve(indexed.palette.size());
-  for (const auto& rgb : indexed.palette)
-    palette.push_back((std::uint32_t{rgb[0]} << 16) | (std::uint32_t{rgb[1]} << 8) | rgb[2]);
-  return assemble(header, scanlines, options.level, &palette);
-}
-
-std::string encode_direct(const cv::Mat& image, const EncodeOptions& options) {
-  const int channels = image.channels();
-  const bool wide = image.depth() == CV_16U;
-  Header header{image.cols, image.rows, wide ? 16 : 8,
-                channels == 1   ? kColourGray
-                : channels == 3 ? kColourRgb
-                                : kColourRgba};
-  const std::size_t bpp = static_cast<std::size_t>(channels) * (wide ? 2 : 1);
-  const std::size_t n = static_cast<std::size_t>(image.cols) * bpp;
-  std::vector<std::uint8_t> big_endian(wide ? static_cast<std::size_t>(image.rows) * n : 0);
-  if (wide) {  // PNG samples are big-endian
-    for (int r = 0; r < image.rows; ++r) {
-      const std::uint16_t* src = image.ptr<std::uint16_t>(r);
-      std::uint8_t* dst = &big_endian[static_cast<std::size_t>(r) * n];
-      for (std::size_t i = 0; i < n / 2; ++i) {
-        dst[2 * i] = static_cast<std::uint8_t>(src[i] >> 8);
-        dst[2 * i + 1] = static_cast<std::uint8_t>(src[i]);
-      }
-    }
-  }
-  const auto row_bytes = [&](int r) -> const std::uint8_t* {
-    return wide ? &big_endian[static_cast<std::size_t>(r) * n] : image.ptr<std::uint8_t>(r);
-  };
-  return assemble(header, filtered_scanlines(image.rows, n, bpp, options.filter, row_bytes), options.level,
-                  nullptr);
+void check_encodable(const cv::Mat& image, const EncodeOptions& options) {
+  TBV_CHECK(!image.empty() && (image.depth() == CV_8U || image.depth() == CV_16U) &&
+                (image.channels() == 1 || image.channels() == 3 || image.channels() == 4),
+            "png encode", "need a non-empty 8/16-bit gray, RGB or RGBA image (type {})", image.type());
+  TBV_CHECK(options.level >= 0 && options.level <= 12, "png encode", "level {} is not in 0..12",
+            options.level);
 }
 
 }  // namespace
@@ -337,18 +367,100 @@ std::optional<Indexed> to_palette(const cv::Mat& image) {
 }
 
 std::string encode(const cv::Mat& image, const EncodeOptions& options) {
-  TBV_CHECK(!image.empty() && (image.depth() == CV_8U || image.depth() == CV_16U) &&
-                (image.channels() == 1 || image.channels() == 3 || image.channels() == 4),
-            "png encode", "need a non-empty 8/16-bit gray, RGB or RGBA image (type {})", image.type());
-  TBV_CHECK(options.level >= 0 && options.level <= 12, "png encode", "level {} is not in 0..12",
-            options.level);
-  if (options.palette && palette_candidate(image)) {
-    // Gray pays off only below 8 bits per pixel (an 8-bit palette is no smaller than 8-bit gray).
-    const std::size_t max_colours = image.channels() == 1 ? 16 : 256;
-    if (const auto indexed = to_palette(image); indexed && indexed->palette.size() <= max_colours)
-      return encode_palette(*indexed, options);
+  check_encodable(image, options);
+  const ScanRows rows = scan_rows(image, options);
+  return assemble(rows, zlib_compress(filtered_scanlines(rows, 0, rows.rows()), options.level));
+}
+
+// ---- BandedEncoder ----------------------------------------------------------------------------
+
+struct BandedEncoder::State {
+  EncodeOptions options;
+  int type = 0;  // the base's OpenCV type: every image encoded must have it
+  ScanRows base;
+  std::optional<ColourTable> base_colours;  // set when the base has a palette layout
+  struct Band {
+    std::string segment;  // deflate_segments.h
+    std::uint32_t adler = 1;
+    std::size_t size = 0;  // filtered bytes
+  };
+  std::vector<std::optional<Band>> bands;  // the base's, deflated when first reused
+
+  int band_count() const { return (base.rows() + kBandRows - 1) / kBandRows; }
+  std::pair<int, int> band_rows(int b) const {
+    return {b * kBandRows, std::min(base.rows(), (b + 1) * kBandRows)};
   }
-  return encode_direct(image, options);
+
+  static Band deflate_band(const ScanRows& rows, int r0, int r1, int level) {
+    const std::vector<std::uint8_t> scan = filtered_scanlines(rows, r0, r1);
+    return {deflate::compress_segment(scan.data(), scan.size(), level),
+            deflate::adler32(scan.data(), scan.size()), scan.size()};
+  }
+  /// Whether rows [r0, r1) have the same PNG bytes in `rows` as in the base (and the row above
+  /// too when the filter reads it).
+  bool same_as_base(const ScanRows& rows, int r0, int r1) const {
+    if (reads_previous_row(base.filter)) r0 = std::max(0, r0 - 1);
+    const std::size_t n = base.row_size();
+    for (int r = r0; r < r1; ++r)
+      if (std::memcmp(rows.row(r), base.row(r), n) != 0) return false;
+    return true;
+  }
+};
+
+BandedEncoder::BandedEncoder(const cv::Mat& base, const EncodeOptions& options)
+    : state_(std::make_unique<State>()) {
+  check_encodable(base, options);
+  state_->options = options;
+  state_->type = base.type();
+  ColourTable colours;
+  state_->base = scan_rows(base, options, &colours);
+  if (state_->base.header.colour_type == kColourPalette) state_->base_colours = colours;
+  state_->bands.resize(static_cast<std::size_t>(state_->band_count()));
+}
+
+BandedEncoder::~BandedEncoder() = default;
+
+int BandedEncoder::band_count() const {
+  return state_->band_count();
+}
+
+std::string BandedEncoder::encode(const cv::Mat& image, int* reused_bands) const {
+  State& s = *state_;
+  if (reused_bands != nullptr) *reused_bands = 0;
+  check_encodable(image, s.options);
+  TBV_CHECK(image.rows == s.base.header.height && image.cols == s.base.header.width && image.type() == s.type,
+            "png encode", "a {}x{} image of type {} for a banded encoder of {}x{} type {}", image.cols,
+            image.rows, image.type(), s.base.header.width, s.base.header.height, s.type);
+  std::optional<ScanRows> rows;
+  if (s.base_colours) {
+    // The base's colours keep their indices, new ones follow; when that no longer fits the
+    // base's index depth, every band would change anyway: a plain encode.
+    ColourTable colours = *s.base_colours;
+    rows = palette_rows(image, colours, s.options.palette_filter);
+    if (!rows || rows->header.bit_depth != s.base.header.bit_depth) return png::encode(image, s.options);
+  } else {
+    rows = direct_rows(image, s.options.filter);
+  }
+  const int count = s.band_count();
+  std::vector<State::Band> fresh;
+  fresh.reserve(static_cast<std::size_t>(count));  // no reallocation: `segments` views into it
+  std::vector<std::string_view> segments;
+  std::uint32_t adler = 1;
+  for (int b = 0; b < count; ++b) {
+    const auto [r0, r1] = s.band_rows(b);
+    const State::Band* band = nullptr;
+    if (s.same_as_base(*rows, r0, r1)) {
+      std::optional<State::Band>& cached = s.bands[static_cast<std::size_t>(b)];
+      if (!cached) cached = State::deflate_band(s.base, r0, r1, s.options.level);
+      band = &*cached;
+      if (reused_bands != nullptr) ++*reused_bands;
+    } else {
+      band = &fresh.emplace_back(State::deflate_band(*rows, r0, r1, s.options.level));
+    }
+    segments.push_back(band->segment);
+    adler = deflate::adler32_combine(adler, band->adler, band->size);
+  }
+  return assemble(*rows, deflate::zlib_stream(segments, adler));
 }
 
 }  // namespace tbv::png

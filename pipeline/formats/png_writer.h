@@ -15,6 +15,7 @@
 
 #include <array>
 #include <cstdint>
+#include <memory>
 #include <optional>
 #include <string>
 #include <vector>
@@ -46,6 +47,39 @@ struct EncodeOptions {
 /// A lossless PNG of an 8- or 16-bit gray, RGB or RGBA image (rows top to bottom, RGB order).
 /// Deterministic: the same pixels and options give the same bytes.
 std::string encode(const cv::Mat& image, const EncodeOptions& options = {});
+
+/// Encodes images that differ from one base image in some rows (the BEV map negatives differ
+/// from the positive only in the rows their change reaches), deflating only what differs.
+///
+/// The rows are deflated in bands of kBandRows, each band on its own as a segment of one zlib
+/// stream (deflate_segments.h). encode(image) compares each band's rows with the base's and
+/// reuses the base's compressed band where they are equal, so it costs the changed bands plus a
+/// comparison. The file is a standard PNG with the same pixels as encode(image, options) gives;
+/// deflating in bands makes it ~0.4 % larger on the BEV maps (docs/stages/perturb.md).
+///  * Layout: the base's. With a palette, the base's colours keep their indices and an image's
+///    new colours follow; an image whose colours no longer fit the base's index depth gets a
+///    plain encode().
+///  * Deterministic: the bytes depend only on the base, the image and the options, not on
+///    which images were encoded before (the base's bands are deflated when first reused).
+///  * Not thread-safe: one thread at a time per encoder.
+class BandedEncoder {
+ public:
+  static constexpr int kBandRows = 128;  // 2001 rows: 16 bands; +0.4 % bytes, 64 rows cost +1 %
+
+  BandedEncoder(const cv::Mat& base, const EncodeOptions& options);
+  ~BandedEncoder();
+  BandedEncoder(const BandedEncoder&) = delete;
+  BandedEncoder& operator=(const BandedEncoder&) = delete;
+
+  /// The PNG of `image`, which has the base's size and type. `reused_bands`, when given, is
+  /// set to the number of bands whose compressed bytes came from the base (of band_count()).
+  std::string encode(const cv::Mat& image, int* reused_bands = nullptr) const;
+  int band_count() const;
+
+ private:
+  struct State;
+  std::unique_ptr<State> state_;
+};
 
 /// An image as palette indices: the distinct colours in order of first appearance (row-major),
 /// and each pixel's index (CV_8UC1).

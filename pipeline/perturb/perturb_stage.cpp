@@ -27,6 +27,7 @@ struct FrameResult {
   double raster_ms = 0.0;  // the positive and the negatives
   double write_ms = 0.0;   // PNG encode + atomic write of the negatives
   int rasters = 0;
+  long bands = 0, deflated_bands = 0;  // the negatives' PNG row bands, and those deflated anew
 };
 
 }  // namespace
@@ -66,6 +67,8 @@ StageOutcome PerturbStage::run(const StageContext& context) {
     const cv::Mat positive = rasterizer.render(base, canvas);
     r.raster_ms += ms_since(start);
     std::vector<cv::Mat> rasters(changes.size());
+    // A negative's PNG re-deflates only the row bands its change reached.
+    const png::BandedEncoder encoder(positive, png::EncodeOptions{.level = png::kFlatRasterLevel});
     for (std::size_t c = 0; c < changes.size(); ++c) {
       const Perturbation& p = changes[c];
       const std::string stem = fmt::format("{}.{}", ts, to_string(p.type));
@@ -77,7 +80,10 @@ StageOutcome PerturbStage::run(const StageContext& context) {
       r.raster_ms += ms_since(start);
       ++r.rasters;
       start = Clock::now();
-      image::write_png(context.staging_dir / (stem + ".map.png"), rasters[c], png::kFlatRasterLevel);
+      int reused = 0;
+      write_file_atomic(context.staging_dir / (stem + ".map.png"), encoder.encode(rasters[c], &reused));
+      r.bands += encoder.band_count();
+      r.deflated_bands += encoder.band_count() - reused;
       r.write_ms += ms_since(start);
     }
     if (preview_) {
@@ -90,12 +96,15 @@ StageOutcome PerturbStage::run(const StageContext& context) {
   PerturbYields yields;
   double perturb_ms = 0.0, raster_ms = 0.0, write_ms = 0.0;
   int rasters = 0;
+  long bands = 0, deflated_bands = 0;
   for (const FrameResult& r : results) {
     yields.merge(r.yields);
     perturb_ms += r.perturb_ms;
     raster_ms += r.raster_ms;
     write_ms += r.write_ms;
     rasters += r.rasters;
+    bands += r.bands;
+    deflated_bands += r.deflated_bands;
   }
   write_file_atomic(context.staging_dir / "yields.json", yields.to_json(context.log_id).dump(2) + "\n");
   spdlog::info("{}: yields over {} frames\n{}", context.log_id, yields.frames(), yields.table());
@@ -106,8 +115,10 @@ StageOutcome PerturbStage::run(const StageContext& context) {
   const double n = frames.empty() ? 1.0 : static_cast<double>(frames.size());
   outcome.summary_line = fmt::format(
       "{} frames, {} negatives; per frame: {:.1f} ms for the six changes, {:.1f} ms drawing the positive and "
-      "the negatives' changed rows, {:.1f} ms encoding and writing the negatives",
-      frames.size(), rasters, perturb_ms / n, raster_ms / n, write_ms / n);
+      "the negatives' changed rows, {:.1f} ms encoding and writing the negatives ({:.0f} % of their PNG row "
+      "bands deflated, the others the positive's)",
+      frames.size(), rasters, perturb_ms / n, raster_ms / n, write_ms / n,
+      bands == 0 ? 0.0 : 100.0 * static_cast<double>(deflated_bands) / static_cast<double>(bands));
   return outcome;
 }
 
