@@ -69,6 +69,7 @@ StageOutcome PerturbStage::run(const StageContext& context) {
     std::vector<cv::Mat> rasters(changes.size());
     // A negative's PNG re-deflates only the row bands its change reached.
     const png::BandedEncoder encoder(positive, png::EncodeOptions{.level = png::kFlatRasterLevel});
+    RowRedrawBuffer negatives(rasterizer, positive);
     for (std::size_t c = 0; c < changes.size(); ++c) {
       const Perturbation& p = changes[c];
       const std::string stem = fmt::format("{}.{}", ts, to_string(p.type));
@@ -76,12 +77,13 @@ StageOutcome PerturbStage::run(const StageContext& context) {
                         sidecar_json(p, context.log_id, ts, ego).dump(2) + "\n");
       if (!p.ok) continue;
       start = Clock::now();
-      rasters[c] = rasterizer.render_rows(p.map, canvas, positive, dirty_rows(p, canvas));
+      const cv::Mat& negative = negatives.draw(p.map, canvas, dirty_rows(p, canvas));
+      if (preview_) rasters[c] = negative.clone();
       r.raster_ms += ms_since(start);
       ++r.rasters;
       start = Clock::now();
       int reused = 0;
-      write_file_atomic(context.staging_dir / (stem + ".map.png"), encoder.encode(rasters[c], &reused));
+      write_file_atomic(context.staging_dir / (stem + ".map.png"), encoder.encode(negative, &reused));
       r.bands += encoder.band_count();
       r.deflated_bands += encoder.band_count() - reused;
       r.write_ms += ms_since(start);

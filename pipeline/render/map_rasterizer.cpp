@@ -73,6 +73,25 @@ cv::Mat MapRasterizer::render_rows(const LocalMap& local, const BevCanvas& canva
   return render_rows(map, canvas, flags, outside, rows);
 }
 
+cv::Range MapRasterizer::redraw_rows(const LocalMap& local, const BevCanvas& canvas, cv::Mat& image,
+                                     cv::Range rows) const {
+  TBV_CHECK(image.type() == CV_8UC3 && image.size() == canvas.cv_size(), "redraw_rows",
+            "the raster must be CV_8UC3 of the canvas size (type {}, {}x{})", image.type(), image.cols,
+            image.rows);
+  RenderFlags flags;
+  const VectorMap map = vector_map_of(local, &flags);
+  if (!options_.anti_alias) {
+    render(map, canvas, flags).copyTo(image);
+    return cv::Range(0, canvas.size_px());
+  }
+  rows = cv::Range(std::clamp(rows.start, 0, canvas.size_px()), std::clamp(rows.end, 0, canvas.size_px()));
+  if (rows.empty()) return rows;
+  image.rowRange(rows).setTo(cv::Scalar::all(0));
+  BevPainter painter(image, canvas, EdgeMode::AntiAliased, rows);
+  draw_layers(painter, map, flags, nullptr);
+  return rows;
+}
+
 cv::Mat MapRasterizer::render(const LocalMap& local, const BevCanvas& canvas, RasterStats* stats) const {
   RenderFlags flags;
   const VectorMap map = vector_map_of(local, &flags);

@@ -82,6 +82,11 @@ class MapRasterizer {
                       const cv::Mat& outside, cv::Range rows) const;
   cv::Mat render_rows(const LocalMap& local, const BevCanvas& canvas, const cv::Mat& outside,
                       cv::Range rows) const;
+  /// render_rows in place: redraws the rows `rows` of `image` (CV_8UC3, the canvas size) from
+  /// `local`, leaving the others as they are, and returns the rows it changed (all of them in
+  /// hard-edged mode, which renders in full). A caller that redraws several variants of one
+  /// raster into one buffer restores only those rows in between, instead of copying the raster.
+  cv::Range redraw_rows(const LocalMap& local, const BevCanvas& canvas, cv::Mat& image, cv::Range rows) const;
 
   // The layers, each drawn through a painter on the canvas image (render() calls them in this
   // order). Public so that previews and tests can compose them.
@@ -104,6 +109,33 @@ class MapRasterizer {
                    RasterStats* stats) const;
 
   MapRasterOptions options_;
+};
+
+/// The variants of one raster (the negatives of a positive) drawn one after another into one
+/// buffer, each as MapRasterizer::render_rows over the base: before a variant is drawn only the
+/// rows the previous one redrew are restored from the base, so no variant costs a copy of the
+/// whole raster (12 MB at 2001 x 2001) or the fresh pages of one.
+class RowRedrawBuffer {
+ public:
+  RowRedrawBuffer(const MapRasterizer& rasterizer, const cv::Mat& base)
+      : rasterizer_(rasterizer), base_(base) {}
+
+  /// `local` drawn over the base in `rows`; the buffer stays valid until the next call.
+  const cv::Mat& draw(const LocalMap& local, const BevCanvas& canvas, cv::Range rows) {
+    if (buffer_.empty()) {
+      base_.copyTo(buffer_);
+    } else {
+      base_.rowRange(redrawn_).copyTo(buffer_.rowRange(redrawn_));
+    }
+    redrawn_ = rasterizer_.redraw_rows(local, canvas, buffer_, rows);
+    return buffer_;
+  }
+
+ private:
+  const MapRasterizer& rasterizer_;
+  cv::Mat base_;
+  cv::Mat buffer_;
+  cv::Range redrawn_{0, 0};
 };
 
 /// The plain VectorMap + RenderFlags that render(const LocalMap&) draws.

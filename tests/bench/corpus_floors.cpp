@@ -6,9 +6,11 @@
 //   cast    Embree coherent 16-ray packets (4 x 4 pixels) of the same images' pixel rays against
 //           the log's ground mesh, nothing done with the hits: what casting the rays one by one
 //           would cost, for comparison;
-//   encode  each stage's image outputs encoded again from their decoded pixels with the
-//           pipeline's encoders: ortho (sensor JPEG + valid PNG), rasterize and perturb (map
-//           PNGs), egoview (ego map PNGs).
+//   encode  each stage's image outputs encoded again from their decoded pixels as the stage
+//           encodes them: ortho (sensor JPEG + valid PNG), rasterize (map PNGs), perturb (the
+//           negatives' map PNGs, each through a png::BandedEncoder of the positive, so only the
+//           row bands its change reached are deflated), egoview (the positive ego map PNG, the
+//           negatives' as perturb's).
 //
 //   tbv-bench-floors --config CONFIG --out OUT LOG_DIR...
 // prints one JSON object per log on stdout.
@@ -26,6 +28,7 @@
 #include "core/files.h"
 #include "core/tool_cli.h"
 #include "formats/image_io.h"
+#include "formats/png_writer.h"
 #include "log/ingest_shard.h"
 #include "ortho/embree_scene.h"
 #include "ortho/ground_mesh.h"
@@ -117,8 +120,8 @@ std::vector<fs::path> files_ending(const fs::path& dir, const std::string& suffi
   return out;
 }
 
-// CPU seconds to encode the decoded `files` again (PNG level 1 as the stages, JPEG at `quality`).
-double encode_cpu_s(const std::vector<fs::path>& files, int jpeg_quality) {
+// CPU seconds to encode the decoded `files` again (PNG at `png_level`, JPEG at `quality`).
+double encode_cpu_s(const std::vector<fs::path>& files, int jpeg_quality, int png_level = 1) {
   double total = 0.0;
   for (const fs::path& file : files) {
     const bool png = file.extension() == ".png";
@@ -127,7 +130,43 @@ double encode_cpu_s(const std::vector<fs::path>& files, int jpeg_quality) {
                                : image::read_image(file);
     const double start = thread_cpu_s();
     const std::size_t bytes =
-        png ? image::encode_png(pixels).size() : image::encode_jpeg(pixels, jpeg_quality).size();
+        png ? image::encode_png(pixels, png_level).size() : image::encode_jpeg(pixels, jpeg_quality).size();
+    total += thread_cpu_s() - start;
+    volatile std::size_t keep = bytes;
+    (void)keep;
+  }
+  return total;
+}
+
+// The positives <ts><suffix> of `dir` (no change name between the timestamp and the suffix).
+std::vector<fs::path> positives(const fs::path& dir, const std::string& suffix) {
+  std::vector<fs::path> out;
+  for (const fs::path& file : files_ending(dir, suffix)) {
+    const std::string name = file.filename().string();
+    if (name.substr(0, name.size() - suffix.size()).find('.') == std::string::npos) out.push_back(file);
+  }
+  return out;
+}
+
+// CPU seconds to encode the negatives <ts>.<change><suffix> of `negatives_dir` again as their
+// stage does: with a png::BandedEncoder of the frame's positive (<ts><suffix> of
+// `positives_dir`), which deflates only the row bands a change reached.
+double banded_encode_cpu_s(const fs::path& positives_dir, const fs::path& negatives_dir,
+                           const std::string& suffix, int png_level) {
+  const std::vector<fs::path> negatives = files_ending(negatives_dir, suffix);
+  double total = 0.0;
+  for (const fs::path& positive : positives(positives_dir, suffix)) {
+    const std::string name = positive.filename().string();
+    const std::string prefix = name.substr(0, name.size() - suffix.size()) + ".";
+    std::vector<cv::Mat> frame_negatives;
+    for (const fs::path& n : negatives)
+      if (n.filename().string().rfind(prefix, 0) == 0) frame_negatives.push_back(image::read_image(n));
+    if (frame_negatives.empty()) continue;
+    const cv::Mat base = image::read_image(positive);
+    const double start = thread_cpu_s();
+    const png::BandedEncoder encoder(base, png::EncodeOptions{.level = png_level});
+    std::size_t bytes = 0;
+    for (const cv::Mat& n : frame_negatives) bytes += encoder.encode(n).size();
     total += thread_cpu_s() - start;
     volatile std::size_t keep = bytes;
     (void)keep;
@@ -176,9 +215,12 @@ nlohmann::json floors_of_log(const fs::path& log_dir, const fs::path& out, const
   nlohmann::json encode = {
       {"ortho_cpu_s", encode_cpu_s(files_ending(root / "ortho", ".sensor.jpg"), quality) +
                           encode_cpu_s(files_ending(root / "ortho", ".valid.png"), quality)},
-      {"rasterize_cpu_s", encode_cpu_s(files_ending(root / "rasterize", ".map.png"), quality)},
-      {"perturb_cpu_s", encode_cpu_s(files_ending(root / "perturb", ".map.png"), quality)},
-      {"egoview_cpu_s", encode_cpu_s(files_ending(root / "egoview", ".ego_map.png"), quality)}};
+      {"rasterize_cpu_s",
+       encode_cpu_s(files_ending(root / "rasterize", ".map.png"), quality, png::kFlatRasterLevel)},
+      {"perturb_cpu_s",
+       banded_encode_cpu_s(root / "rasterize", root / "perturb", ".map.png", png::kFlatRasterLevel)},
+      {"egoview_cpu_s", encode_cpu_s(positives(root / "egoview", ".ego_map.png"), quality) +
+                            banded_encode_cpu_s(root / "egoview", root / "egoview", ".ego_map.png", 1)}};
   return {{"log_id", log_id},         {"frames", shard.frames.size()},
           {"images", images},         {"rays", rays},
           {"decode_cpu_s", decode_s}, {"raster_cpu_s", raster_s},

@@ -1,7 +1,8 @@
 // The negatives of the simulator's procedural town (the map of every procedural log, seed 23 as
 // in `make bench-corpus`) redrawn only in their dirty rows over the positive equal their full
 // renders, pixel for pixel, for every change type, at frame centres along all four arms and
-// through the intersection (crosswalks, stop lines, bike lanes, curved boundaries).
+// through the intersection (crosswalks, stop lines, bike lanes, curved boundaries); and so do
+// they drawn in turn into one RowRedrawBuffer, as tbv-perturb draws them.
 #include <gtest/gtest.h>
 
 #include <iostream>
@@ -29,12 +30,14 @@ TEST(TownPerturb, RowRenderedNegativesEqualFullRenders) {
       const LocalMap base = LocalMap::build(town.map, ego, perturb_local_map_options(20.0, options), &index);
       const BevCanvas canvas(ego);
       const cv::Mat positive = rasterizer.render(base, canvas);
+      RowRedrawBuffer buffer(rasterizer, positive);  // tbv-perturb's way: one buffer, in turn
       for (const Perturbation& p : perturb_frame(base, options, "town-23", ts, "test-config-hash")) {
         if (!p.ok) continue;
         const cv::Range rows = dirty_rows(p, canvas);
         const cv::Mat full = rasterizer.render(p.map, canvas);
         const cv::Mat redrawn = rasterizer.render_rows(p.map, canvas, positive, rows);
         EXPECT_EQ(cv::norm(full, redrawn, cv::NORM_INF), 0.0) << to_string(p.type);
+        EXPECT_EQ(cv::norm(full, buffer.draw(p.map, canvas, rows), cv::NORM_INF), 0.0) << to_string(p.type);
         EXPECT_GT(cv::norm(full, positive, cv::NORM_INF), 0.0) << to_string(p.type) << " changed no pixel";
         ++compared[p.type];
       }
