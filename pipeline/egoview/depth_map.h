@@ -70,8 +70,11 @@ struct OcclusionTest {
   /// root and the division that the range and the slack cost. The renderer's pixel loop uses it.
   template <typename RangeFn>
   bool visible_with(double z, RangeFn range, double d_max, int col, int row) const {
-    if (depth == nullptr) return true;
-    const float d = depth->at(col, row);
+    return depth == nullptr || visible_given_depth(z, range, d_max, depth->at(col, row));
+  }
+  /// The test with D(col, row) = d already read (a depth map is set).
+  template <typename RangeFn>
+  bool visible_given_depth(double z, RangeFn range, double d_max, float d) const {
     if (!std::isfinite(d)) return draw_without_depth;
     if (slack_m >= 0.0 && z <= static_cast<double>(d)) return true;
     const double slack = slack_m * range() / std::max(d_max, slack_min_range_m);

@@ -139,13 +139,30 @@ long EgoCanvas::fill_projected(const std::array<Eigen::Vector3d, 3>& uvz, double
   const int r0 = static_cast<int>(std::max(0.0, std::ceil(min_v)));
   const int r1 = static_cast<int>(std::min(camera_.height() - 1.0, std::floor(max_v)));
   if (c0 > c1 || r0 > r1) return 0;
-  // Edge i is opposite vertex i: (p[i+1] -> p[i+2]).
-  const std::array<int, 3> from = {1, 2, 0}, to = {2, 0, 1};
-  std::array<bool, 3> owns{};
-  for (int i = 0; i < 3; ++i) owns[i] = owns_ties(p[from[i]], p[to[i]]);
-  auto covered = [&](int c, int r) {
-    for (int i = 0; i < 3; ++i)
-      if (!inside(edge(p[from[i]], p[to[i]], c, r), owns[i])) return false;
+  // Nothing to write outside the scissor (a negative repaints the positive's calls only there).
+  const int sc0 = scissor_.x, sc1 = scissor_.x + scissor_.width - 1;
+  const int sr0 = std::max(r0, scissor_.y), sr1 = std::min(r1, scissor_.y + scissor_.height - 1);
+  if (c1 < sc0 || c0 > sc1 || sr0 > sr1) return 0;
+  // Edge i is opposite vertex i: (p[i+1] -> p[i+2]). Its function at pixel (c, r) is
+  // dx (r - a.y) - dy (c - a.x), the same operations as edge(): the first product depends on the
+  // row only and is computed once per row.
+  struct Edge {
+    double ax, ay, dx, dy;
+    bool owns;
+    double inverse_dy = 0.0;  // for the row bounds, which need not be exact
+    double row_term = 0.0;    // dx (r - a.y) of the current row
+    double at(int c) const { return row_term - dy * (c - ax); }
+  };
+  std::array<Edge, 3> edges{};
+  for (int i = 0; i < 3; ++i) {
+    const Eigen::Vector2d& a = p[(i + 1) % 3];
+    const Eigen::Vector2d& b = p[(i + 2) % 3];
+    edges[i] = {a.x(), a.y(), b.x() - a.x(), b.y() - a.y(), owns_ties(a, b)};
+    edges[i].inverse_dy = 1.0 / edges[i].dy;
+  }
+  auto covered = [&](int c) {
+    for (const Edge& e : edges)
+      if (!inside(e.at(c), e.owns)) return false;
     return true;
   };
   const double fy = camera_.fy(), cy = camera_.cy();
@@ -153,37 +170,57 @@ long EgoCanvas::fill_projected(const std::array<Eigen::Vector3d, 3>& uvz, double
   long painted = 0;
   // The scissor limits rows and the written columns only; spans and depths are computed over
   // the whole image so that a pixel inside gets the same value as without it.
-  const int sc0 = scissor_.x, sc1 = scissor_.x + scissor_.width - 1;
-  for (int r = std::max(r0, scissor_.y); r <= std::min(r1, scissor_.y + scissor_.height - 1); ++r) {
-    // The covered pixels of a row form one interval (the triangle is convex and each tie rule
-    // keeps a half-line): bound it analytically, then settle both ends with the exact test.
+  for (int r = sr0; r <= sr1; ++r) {
+    // The covered pixels of a row form one interval: each edge function is monotonic along the
+    // row (as computed, too), so each tie rule keeps a half-line. Each edge bounds the interval
+    // where its function crosses zero; with a pixel of margin on each side, [lo, hi] contains it
+    // for sure (the crossing's own rounding is far below a pixel).
     double lo = c0, hi = c1;
     bool empty = false;
-    for (int i = 0; i < 3 && !empty; ++i) {
-      const Eigen::Vector2d& a = p[from[i]];
-      const Eigen::Vector2d& b = p[to[i]];
-      const double slope = -(b.y() - a.y());  // d(edge)/d(column)
-      const double at0 = (b.x() - a.x()) * (r - a.y()) + (b.y() - a.y()) * a.x();
-      if (slope > 0.0) {
-        lo = std::max(lo, std::floor(-at0 / slope) - 1.0);
-      } else if (slope < 0.0) {
-        hi = std::min(hi, std::ceil(-at0 / slope) + 1.0);
-      } else if (!inside(at0, owns[i])) {
+    for (Edge& e : edges) {
+      e.row_term = e.dx * (r - e.ay);
+      const double crossing = (e.row_term + e.dy * e.ax) * e.inverse_dy;  // the column where it is zero
+      if (e.dy < 0.0) {  // the function grows with the column: a lower bound
+        lo = std::max(lo, std::floor(crossing) - 1.0);
+      } else if (e.dy > 0.0) {
+        hi = std::min(hi, std::ceil(crossing) + 1.0);
+      } else if (!inside(e.row_term + e.dy * e.ax, e.owns)) {
         empty = true;
       }
     }
     if (empty || lo > hi) continue;
-    int first = static_cast<int>(std::max<double>(lo, c0)), last = static_cast<int>(std::min<double>(hi, c1));
-    while (first <= last && !covered(first, r)) ++first;
-    while (last >= first && !covered(last, r)) --last;
-    if (first > last) continue;
+    const int lo_c = static_cast<int>(std::max<double>(lo, c0)),
+              hi_c = static_cast<int>(std::min<double>(hi, c1));
+    if (hi_c < sc0 || lo_c > sc1) continue;  // the row's pixels are all outside the scissor
+    // Settle both ends with the exact test, starting a margin and a pixel inside the bounds,
+    // where the ends usually are.
+    int first = std::min(lo_c + 2, hi_c);
+    if (covered(first)) {
+      while (first > lo_c && covered(first - 1)) --first;
+    } else {
+      int c = first + 1;
+      while (c <= hi_c && !covered(c)) ++c;
+      if (c > hi_c) {  // the guess was past the whole interval: look before it
+        c = lo_c;
+        while (c < first && !covered(c)) ++c;
+        if (c == first) continue;  // no covered pixel in the row
+      }
+      first = c;
+    }
+    int last = std::max(hi_c - 2, first);
+    if (covered(last)) {
+      while (last < hi_c && covered(last + 1)) ++last;
+    } else {
+      while (last > first && !covered(last)) --last;
+    }
     cv::Vec3b* row = image_.ptr<cv::Vec3b>(r);
+    const float* depth_row = test_depth ? occlusion_.depth->values().ptr<float>(r) : nullptr;
     const double y = (r - cy) / fy;
     const double y_term = y * y + 1.0;
     // 1/z is affine along the row: w(c) = w_first + dw (c - first).
     auto w_at = [&](int c) {
       double w = 0.0;
-      for (int i = 0; i < 3; ++i) w += edge(p[from[i]], p[to[i]], c, r) * inv_z[i];
+      for (int i = 0; i < 3; ++i) w += edges[i].at(c) * inv_z[i];
       return w / area;
     };
     const double w_first = w_at(first);
@@ -197,7 +234,7 @@ long EgoCanvas::fill_projected(const std::array<Eigen::Vector3d, 3>& uvz, double
           const double x = ray_x_[static_cast<std::size_t>(c)];
           return z * std::sqrt(x * x + y_term);
         };
-        if (!occlusion_.visible_with(z, range, d_max, c, r)) continue;
+        if (!occlusion_.visible_given_depth(z, range, d_max, depth_row[c])) continue;
       }
       row[c] = cv::Vec3b(colour.r, colour.g, colour.b);
       ++painted;

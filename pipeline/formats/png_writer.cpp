@@ -57,27 +57,36 @@ std::uint32_t key_at(const std::uint8_t* px, int channels) {
   return channels == 1 ? px[0] : (std::uint32_t{px[0]} << 16) | (std::uint32_t{px[1]} << 8) | px[2];
 }
 
-// Writes every pixel's palette index into `indices` (CV_8UC1, the image's size), stopping
-// (false) at the 257th colour. Flat runs hit the last-colour cache, so a map raster costs about
-// one compare and one store per pixel; the channel count is a template argument so the inner
-// loop has no branch on it.
+// Writes the palette index of each of `cols` pixels at `px` to `out`, stopping (false) at the
+// 257th colour. Flat runs hit the last-colour cache, so a map raster costs about one compare and
+// one store per pixel; the channel count is a template argument so the inner loop has no branch
+// on it.
 template <int Channels>
-bool index_pixels(const cv::Mat& image, ColourTable& table, cv::Mat& indices) {
+bool index_row(const std::uint8_t* px, int cols, ColourTable& table, std::uint8_t* out) {
   std::uint32_t last_key = ColourTable::kEmpty;
   int last_index = -1;
-  for (int row = 0; row < image.rows; ++row) {
-    const std::uint8_t* px = image.ptr<std::uint8_t>(row);
-    std::uint8_t* out = indices.ptr<std::uint8_t>(row);
-    for (int col = 0; col < image.cols; ++col, px += Channels) {
-      const std::uint32_t key = key_at(px, Channels);
-      if (key != last_key) {
-        last_index = table.index_of(key);
-        if (last_index < 0) return false;
-        last_key = key;
-      }
-      out[col] = static_cast<std::uint8_t>(last_index);
+  for (int col = 0; col < cols; ++col, px += Channels) {
+    const std::uint32_t key = key_at(px, Channels);
+    if (key != last_key) {
+      last_index = table.index_of(key);
+      if (last_index < 0) return false;
+      last_key = key;
     }
+    out[col] = static_cast<std::uint8_t>(last_index);
   }
+  return true;
+}
+
+bool index_row(const cv::Mat& image, int row, ColourTable& table, std::uint8_t* out) {
+  return image.channels() == 1 ? index_row<1>(image.ptr<std::uint8_t>(row), image.cols, table, out)
+                               : index_row<3>(image.ptr<std::uint8_t>(row), image.cols, table, out);
+}
+
+// Every pixel's palette index into `indices` (CV_8UC1, the image's size); false at the 257th
+// colour.
+bool index_pixels(const cv::Mat& image, ColourTable& table, cv::Mat& indices) {
+  for (int row = 0; row < image.rows; ++row)
+    if (!index_row(image, row, table, indices.ptr<std::uint8_t>(row))) return false;
   return true;
 }
 
@@ -162,33 +171,75 @@ int index_bit_depth(std::size_t colours) {
   return 8;
 }
 
-/// The palette layout of an image indexed into `table` (which may already hold colours: they
-/// keep their indices); nullopt when the image's colours do not fit the layout's limit (256
-/// for RGB; 16 for gray, as an 8-bit palette is no smaller than 8-bit gray).
-std::optional<ScanRows> palette_rows(const cv::Mat& image, ColourTable& table, Filter filter) {
-  cv::Mat indices(image.rows, image.cols, CV_8UC1);
-  const bool fits =
-      image.channels() == 1 ? index_pixels<1>(image, table, indices) : index_pixels<3>(image, table, indices);
-  const std::size_t max_colours = image.channels() == 1 ? 16 : 256;
-  if (!fits || table.colours().size() > max_colours) return std::nullopt;
+std::size_t max_palette_colours(const cv::Mat& image) {
+  return image.channels() == 1 ? 16 : 256;
+}
+
+/// Packs a row of `cols` indices at `depth` bits each into `dst` (`size` bytes), leftmost pixel
+/// in the high bits (PNG byte order).
+void pack_row(const std::uint8_t* indices, int cols, int depth, std::uint8_t* dst, std::size_t size) {
+  if (depth == 8) {
+    std::memcpy(dst, indices, static_cast<std::size_t>(cols));
+    return;
+  }
+  std::fill(dst, dst + size, std::uint8_t{0});
+  const int per_byte = 8 / depth, mask = (1 << depth) - 1;
+  for (int col = 0; col < cols; ++col)
+    dst[col / per_byte] |=
+        static_cast<std::uint8_t>((indices[col] & mask) << (8 - depth * (col % per_byte + 1)));
+}
+
+/// The header and palette of the palette layout of `image` with the colours of `table`.
+ScanRows palette_header(const cv::Mat& image, const ColourTable& table, Filter filter) {
   ScanRows out;
   out.header = {image.cols, image.rows, index_bit_depth(table.colours().size()), kColourPalette};
   out.filter = filter;
   for (const std::uint32_t key : table.colours())
     out.palette.push_back(image.channels() == 1 ? key * 0x010101u : key);
+  return out;
+}
+
+/// The palette layout of an image indexed into `table` (which may already hold colours: they
+/// keep their indices); nullopt when the image's colours do not fit the layout's limit (256
+/// for RGB; 16 for gray, as an 8-bit palette is no smaller than 8-bit gray).
+std::optional<ScanRows> palette_rows(const cv::Mat& image, ColourTable& table, Filter filter) {
+  cv::Mat indices(image.rows, image.cols, CV_8UC1);
+  if (!index_pixels(image, table, indices) || table.colours().size() > max_palette_colours(image))
+    return std::nullopt;
+  ScanRows out = palette_header(image, table, filter);
   if (out.header.bit_depth == 8) {
     out.bytes = indices;
     return out;
   }
-  // Sub-byte indices are packed leftmost pixel in the high bits (PNG byte order).
-  const int depth = out.header.bit_depth, per_byte = 8 / depth;
-  out.bytes = cv::Mat::zeros(image.rows, (image.cols + per_byte - 1) / per_byte, CV_8UC1);
+  const int per_byte = 8 / out.header.bit_depth;
+  out.bytes.create(image.rows, (image.cols + per_byte - 1) / per_byte, CV_8UC1);
+  for (int r = 0; r < image.rows; ++r)
+    pack_row(indices.ptr<std::uint8_t>(r), image.cols, out.header.bit_depth, out.bytes.ptr<std::uint8_t>(r),
+             out.row_size());
+  return out;
+}
+
+/// palette_rows of `image` with the layout of `base` (rows) from `base_image` (pixels) and
+/// `table` its colours: only the rows whose pixels differ from the base image's are indexed
+/// (an equal row has the base's indices, as the base's colours keep theirs), so new colours
+/// still come in the order a full indexing finds them. nullopt when the colours outgrow the
+/// base's index depth.
+std::optional<ScanRows> palette_rows_like(const cv::Mat& image, const cv::Mat& base_image,
+                                          const ScanRows& base, ColourTable& table) {
+  cv::Mat bytes = base.bytes.clone();
+  std::vector<std::uint8_t> indices(static_cast<std::size_t>(image.cols));
+  const std::size_t pixel_bytes =
+      static_cast<std::size_t>(image.cols) * static_cast<std::size_t>(image.channels());
   for (int r = 0; r < image.rows; ++r) {
-    const std::uint8_t* src = indices.ptr<std::uint8_t>(r);
-    std::uint8_t* dst = out.bytes.ptr<std::uint8_t>(r);
-    for (int col = 0; col < image.cols; ++col)
-      dst[col / per_byte] |= static_cast<std::uint8_t>(src[col] << (8 - depth * (col % per_byte + 1)));
+    if (std::memcmp(image.ptr<std::uint8_t>(r), base_image.ptr<std::uint8_t>(r), pixel_bytes) == 0) continue;
+    if (!index_row(image, r, table, indices.data())) return std::nullopt;
+    pack_row(indices.data(), image.cols, base.header.bit_depth, bytes.ptr<std::uint8_t>(r), base.row_size());
   }
+  if (table.colours().size() > max_palette_colours(image) ||
+      index_bit_depth(table.colours().size()) != base.header.bit_depth)
+    return std::nullopt;
+  ScanRows out = palette_header(image, table, base.filter);
+  out.bytes = bytes;
   return out;
 }
 
@@ -352,8 +403,7 @@ std::optional<Indexed> to_palette(const cv::Mat& image) {
   Indexed out;
   out.indices.create(image.rows, image.cols, CV_8UC1);
   ColourTable table;
-  const bool fits = image.channels() == 1 ? index_pixels<1>(image, table, out.indices)
-                                          : index_pixels<3>(image, table, out.indices);
+  const bool fits = index_pixels(image, table, out.indices);
   if (!fits) return std::nullopt;
   for (const std::uint32_t key : table.colours()) {
     if (image.channels() == 1)
@@ -376,6 +426,7 @@ std::string encode(const cv::Mat& image, const EncodeOptions& options) {
 
 struct BandedEncoder::State {
   EncodeOptions options;
+  cv::Mat base_image;
   int type = 0;  // the base's OpenCV type: every image encoded must have it
   ScanRows base;
   std::optional<ColourTable> base_colours;  // set when the base has a palette layout
@@ -412,6 +463,7 @@ BandedEncoder::BandedEncoder(const cv::Mat& base, const EncodeOptions& options)
   check_encodable(base, options);
   state_->options = options;
   state_->type = base.type();
+  state_->base_image = base;
   ColourTable colours;
   state_->base = scan_rows(base, options, &colours);
   if (state_->base.header.colour_type == kColourPalette) state_->base_colours = colours;
@@ -436,8 +488,8 @@ std::string BandedEncoder::encode(const cv::Mat& image, int* reused_bands) const
     // The base's colours keep their indices, new ones follow; when that no longer fits the
     // base's index depth, every band would change anyway: a plain encode.
     ColourTable colours = *s.base_colours;
-    rows = palette_rows(image, colours, s.options.palette_filter);
-    if (!rows || rows->header.bit_depth != s.base.header.bit_depth) return png::encode(image, s.options);
+    rows = palette_rows_like(image, s.base_image, s.base, colours);
+    if (!rows) return png::encode(image, s.options);
   } else {
     rows = direct_rows(image, s.options.filter);
   }

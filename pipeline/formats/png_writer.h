@@ -61,6 +61,7 @@ std::string encode(const cv::Mat& image, const EncodeOptions& options = {});
 ///    plain encode().
 ///  * Deterministic: the bytes depend only on the base, the image and the options, not on
 ///    which images were encoded before (the base's bands are deflated when first reused).
+///  * The encoder refers to the base's pixels (no copy): they must not change while it is used.
 ///  * Not thread-safe: one thread at a time per encoder.
 class BandedEncoder {
  public:
