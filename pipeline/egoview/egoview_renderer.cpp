@@ -227,10 +227,18 @@ EgoRendering EgoViewRenderer::render_base(const LocalMap& local, const EgoViewSc
   out.entities = entities(local, scene);
   out.projected.reserve(out.entities.size());
   EgoRenderStats local_stats;
+  std::vector<Rgb> colours;
   for (const EgoEntity& e : out.entities) {
     local_stats.triangles += static_cast<long>(e.triangles.size());
     out.projected.push_back(canvas.project(e.triangles));
-    const long painted = canvas.paint(out.projected.back(), e.colour);
+    colours.push_back(e.colour);
+  }
+  std::vector<const ProjectedEntity*> calls;
+  for (const ProjectedEntity& p : out.projected) calls.push_back(&p);
+  const std::vector<long> painted_by_call = canvas.paint_all(calls, colours);
+  for (std::size_t i = 0; i < out.entities.size(); ++i) {
+    const EgoEntity& e = out.entities[i];
+    const long painted = painted_by_call[i];
     switch (e.layer) {
       case EgoLayer::drivable_area: local_stats.drivable_area_px += painted; break;
       case EgoLayer::lane_polygon: local_stats.lane_polygon_px += painted; break;
@@ -270,9 +278,21 @@ cv::Mat EgoViewRenderer::render_variant(const EgoRendering& base, const LocalMap
   base.image.copyTo(canvas.image());
   canvas.image()(dirty).setTo(cv::Scalar(0, 0, 0));
   canvas.set_scissor(dirty);
-  for (std::size_t i = 0; i < prefix; ++i) canvas.paint(base.projected[i], base.entities[i].colour);
-  for (std::size_t i = prefix; i < nv - suffix; ++i) canvas.paint(middle[i - prefix], calls[i].colour);
-  for (std::size_t i = nb - suffix; i < nb; ++i) canvas.paint(base.projected[i], base.entities[i].colour);
+  std::vector<const ProjectedEntity*> order;
+  std::vector<Rgb> colours;
+  for (std::size_t i = 0; i < prefix; ++i) {
+    order.push_back(&base.projected[i]);
+    colours.push_back(base.entities[i].colour);
+  }
+  for (std::size_t i = prefix; i < nv - suffix; ++i) {
+    order.push_back(&middle[i - prefix]);
+    colours.push_back(calls[i].colour);
+  }
+  for (std::size_t i = nb - suffix; i < nb; ++i) {
+    order.push_back(&base.projected[i]);
+    colours.push_back(base.entities[i].colour);
+  }
+  canvas.paint_all(order, colours);
   return canvas.image();
 }
 

@@ -119,6 +119,42 @@ long EgoCanvas::paint(const ProjectedEntity& entity, Rgb colour) {
   return painted;
 }
 
+std::vector<long> EgoCanvas::paint_all(const std::vector<const ProjectedEntity*>& entities,
+                                       const std::vector<Rgb>& colours) {
+  constexpr int kBandRows = 32;
+  const cv::Rect scissor = scissor_;
+  std::vector<long> painted(entities.size(), 0);
+  if (scissor.empty()) return painted;
+  const int band0 = scissor.y / kBandRows, band1 = (scissor.y + scissor.height - 1) / kBandRows;
+  // Each band's triangles, in painting order: (entity, triangle) indices.
+  std::vector<std::vector<std::pair<std::uint32_t, std::uint32_t>>> bands(
+      static_cast<std::size_t>(band1 - band0 + 1));
+  for (std::size_t e = 0; e < entities.size(); ++e) {
+    const ProjectedEntity& entity = *entities[e];
+    if ((entity.bounds & scissor).empty()) continue;
+    for (std::size_t t = 0; t < entity.uvz.size(); ++t) {
+      const auto& uvz = entity.uvz[t];
+      const double min_v = std::min({uvz[0].y(), uvz[1].y(), uvz[2].y()});
+      const double max_v = std::max({uvz[0].y(), uvz[1].y(), uvz[2].y()});
+      // The rows fill_projected would visit (none: it paints nothing, NaN included).
+      const double top = std::max({0.0, std::ceil(min_v), static_cast<double>(scissor.y)});
+      const double bottom = std::min(
+          {camera_.height() - 1.0, std::floor(max_v), static_cast<double>(scissor.y + scissor.height - 1)});
+      if (!(top <= bottom)) continue;
+      for (int b = static_cast<int>(top) / kBandRows; b <= static_cast<int>(bottom) / kBandRows; ++b)
+        bands[static_cast<std::size_t>(b - band0)].emplace_back(static_cast<std::uint32_t>(e),
+                                                                static_cast<std::uint32_t>(t));
+    }
+  }
+  for (int b = band0; b <= band1; ++b) {
+    scissor_ = scissor & cv::Rect(0, b * kBandRows, image_.cols, kBandRows);
+    for (const auto& [e, t] : bands[static_cast<std::size_t>(b - band0)])
+      painted[e] += fill_projected(entities[e]->uvz[t], entities[e]->d_max, colours[e]);
+  }
+  scissor_ = scissor;
+  return painted;
+}
+
 long EgoCanvas::fill_projected(const std::array<Eigen::Vector3d, 3>& uvz, double d_max, Rgb colour) {
   std::array<Eigen::Vector2d, 3> p = {uvz[0].head<2>(), uvz[1].head<2>(), uvz[2].head<2>()};
   std::array<double, 3> inv_z = {1.0 / uvz[0].z(), 1.0 / uvz[1].z(), 1.0 / uvz[2].z()};

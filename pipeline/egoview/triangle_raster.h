@@ -49,6 +49,13 @@ class EgoCanvas {
   /// The two halves of fill: clipping + projection, then the pixel loop.
   ProjectedEntity project(const std::vector<CameraTriangle>& triangles) const;
   long paint(const ProjectedEntity& entity, Rgb colour);
+  /// paint() of each entity in order, done band of rows by band: every pixel sees the same
+  /// triangles in the same order, so the image is the same, while the rows of the depth map and
+  /// of the image that a band touches stay in cache (painting entity by entity, each triangle's
+  /// few rows missed it: the depth map is 12 MB at 1550 x 2048). Returns each entity's painted
+  /// pixels.
+  std::vector<long> paint_all(const std::vector<const ProjectedEntity*>& entities,
+                              const std::vector<Rgb>& colours);
   /// Restricts painting to `rect` (default: the whole image). A pixel inside gets exactly the
   /// value unrestricted painting gives it: the per-row spans and depths are computed as without
   /// the restriction, only the writes are limited.

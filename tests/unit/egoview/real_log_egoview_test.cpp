@@ -123,5 +123,36 @@ TEST(RealLogEgoView, VariantFromThePositiveEqualsAFullRender) {
   EXPECT_GE(changed, 3);
 }
 
+// EgoCanvas::paint_all (band of rows by band, as the renderer paints) gives the image and the
+// per-entity pixel counts of paint() called entity by entity, with and without a scissor.
+TEST(RealLogEgoView, PaintingInBandsEqualsPaintingEntityByEntity) {
+  TBV_REQUIRE_SAMPLE_DATA(data);
+  const testing::RealEgoScene s = testing::load_real_ego_scene(data);
+  const LocalMap local = LocalMap::build(s.map, s.city_SE3_ego.translation().head<2>(),
+                                         perturb_local_map_options(20.0, PerturbOptions{}));
+  const EgoViewRenderer renderer;
+  const EgoViewScene scene{s.camera, s.city_SE3_ego, &s.ground, &s.depth};
+  const EgoRendering base = renderer.render_base(local, scene);
+  ASSERT_GT(base.entities.size(), 10u);
+  for (const cv::Rect scissor :
+       {cv::Rect(0, 0, s.camera.width(), s.camera.height()), cv::Rect(301, 1017, 555, 470)}) {
+    EgoCanvas one_by_one(s.camera, EgoViewOptions{}.near_plane_m, occlusion_test(scene, EgoViewOptions{}));
+    EgoCanvas in_bands(s.camera, EgoViewOptions{}.near_plane_m, occlusion_test(scene, EgoViewOptions{}));
+    one_by_one.set_scissor(scissor);
+    in_bands.set_scissor(scissor);
+    std::vector<const ProjectedEntity*> calls;
+    std::vector<Rgb> colours;
+    std::vector<long> expected;
+    for (std::size_t i = 0; i < base.entities.size(); ++i) {
+      calls.push_back(&base.projected[i]);
+      colours.push_back(base.entities[i].colour);
+      expected.push_back(one_by_one.paint(base.projected[i], base.entities[i].colour));
+    }
+    EXPECT_EQ(in_bands.paint_all(calls, colours), expected);
+    EXPECT_EQ(cv::norm(one_by_one.image(), in_bands.image(), cv::NORM_INF), 0.0);
+    EXPECT_GT(cv::countNonZero(in_bands.image().reshape(1)), 10000);
+  }
+}
+
 }  // namespace
 }  // namespace tbv
