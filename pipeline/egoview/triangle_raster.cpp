@@ -141,9 +141,10 @@ std::vector<long> EgoCanvas::paint_all(const std::vector<const ProjectedEntity*>
       const double bottom = std::min(
           {camera_.height() - 1.0, std::floor(max_v), static_cast<double>(scissor.y + scissor.height - 1)});
       if (!(top <= bottom)) continue;
-      for (int b = static_cast<int>(top) / kBandRows; b <= static_cast<int>(bottom) / kBandRows; ++b)
+      for (int b = static_cast<int>(top) / kBandRows; b <= static_cast<int>(bottom) / kBandRows; ++b) {
         bands[static_cast<std::size_t>(b - band0)].emplace_back(static_cast<std::uint32_t>(e),
                                                                 static_cast<std::uint32_t>(t));
+      }
     }
   }
   for (int b = band0; b <= band1; ++b) {

@@ -71,9 +71,10 @@ class HuffmanCode {
       offset[len + 1] = offset[len] + count_[len];
     }
     sorted_.resize(static_cast<std::size_t>(offset[kMaxCodeBits + 1]));
-    for (int s = 0; s < symbols; ++s)
+    for (int s = 0; s < symbols; ++s) {
       if (lengths[s] != 0)
         sorted_[static_cast<std::size_t>(offset[lengths[s]]++)] = static_cast<std::uint16_t>(s);
+    }
     // Table entries: symbol * 16 + length, 0 for a prefix of a longer code.
     std::uint32_t code = 0;
     std::size_t index = 0;

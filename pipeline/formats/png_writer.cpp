@@ -184,9 +184,10 @@ void pack_row(const std::uint8_t* indices, int cols, int depth, std::uint8_t* ds
   }
   std::fill(dst, dst + size, std::uint8_t{0});
   const int per_byte = 8 / depth, mask = (1 << depth) - 1;
-  for (int col = 0; col < cols; ++col)
+  for (int col = 0; col < cols; ++col) {
     dst[col / per_byte] |=
         static_cast<std::uint8_t>((indices[col] & mask) << (8 - depth * (col % per_byte + 1)));
+  }
 }
 
 /// The header and palette of the palette layout of `image` with the colours of `table`.
@@ -213,9 +214,10 @@ std::optional<ScanRows> palette_rows(const cv::Mat& image, ColourTable& table, F
   }
   const int per_byte = 8 / out.header.bit_depth;
   out.bytes.create(image.rows, (image.cols + per_byte - 1) / per_byte, CV_8UC1);
-  for (int r = 0; r < image.rows; ++r)
+  for (int r = 0; r < image.rows; ++r) {
     pack_row(indices.ptr<std::uint8_t>(r), image.cols, out.header.bit_depth, out.bytes.ptr<std::uint8_t>(r),
              out.row_size());
+  }
   return out;
 }
 
@@ -262,7 +264,8 @@ ScanRows direct_rows(const cv::Mat& image, Filter filter) {
   for (int r = 0; r < image.rows; ++r) {
     const std::uint16_t* src = image.ptr<std::uint16_t>(r);
     std::uint8_t* dst = out.bytes.ptr<std::uint8_t>(r);
-    for (int i = 0; i < image.cols * channels; ++i) {
+    const auto samples = static_cast<std::size_t>(image.cols) * static_cast<std::size_t>(channels);
+    for (std::size_t i = 0; i < samples; ++i) {
       dst[2 * i] = static_cast<std::uint8_t>(src[i] >> 8);
       dst[2 * i + 1] = static_cast<std::uint8_t>(src[i]);
     }
@@ -406,12 +409,13 @@ std::optional<Indexed> to_palette(const cv::Mat& image) {
   const bool fits = index_pixels(image, table, out.indices);
   if (!fits) return std::nullopt;
   for (const std::uint32_t key : table.colours()) {
-    if (image.channels() == 1)
+    if (image.channels() == 1) {
       out.palette.push_back(
           {static_cast<std::uint8_t>(key), static_cast<std::uint8_t>(key), static_cast<std::uint8_t>(key)});
-    else
+    } else {
       out.palette.push_back({static_cast<std::uint8_t>(key >> 16), static_cast<std::uint8_t>(key >> 8),
                              static_cast<std::uint8_t>(key)});
+    }
   }
   return out;
 }
